@@ -1,0 +1,13 @@
+# Bare-metal Cortex-M4F (single-precision FPU), arm-none-eabi from Debian. Core only.
+set(CMAKE_SYSTEM_NAME Generic)
+set(CMAKE_SYSTEM_PROCESSOR arm)
+set(CMAKE_C_COMPILER arm-none-eabi-gcc)
+set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
+set(HF_M4F_FLAGS "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard")
+set(CMAKE_C_FLAGS_INIT "${HF_M4F_FLAGS}")
+set(CMAKE_EXE_LINKER_FLAGS_INIT "${HF_M4F_FLAGS} --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections")
+set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
+set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
+set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
+find_program(CMAKE_SIZE arm-none-eabi-size)
+find_program(CMAKE_NM arm-none-eabi-nm)

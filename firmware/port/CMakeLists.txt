@@ -1,0 +1,12 @@
+# firmware/port: the Linux edges (config files, clock, transports). C99 + POSIX.
+file(GLOB HF_PORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
+if(HF_PORT_SOURCES)
+  add_library(hf_port STATIC ${HF_PORT_SOURCES})
+  target_compile_definitions(hf_port PRIVATE _POSIX_C_SOURCE=200809L)
+  hf_target_warnings(hf_port)
+  target_include_directories(hf_port PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(hf_port PUBLIC hf_core)
+else()
+  add_library(hf_port INTERFACE)
+  target_link_libraries(hf_port INTERFACE hf_core)
+endif()
