@@ -1,0 +1,181 @@
+/// @file hf_minpower.h
+/// Minimum-power thrust allocation by Lagrange multipliers (seed 001 eq. 19-25) with the
+/// main-propeller-with-rudder procedure (seed 001 section 4, Fig. 3), thrust saturation,
+/// failed thrusters / power groups and an axis priority for infeasible demands.
+///
+/// Problem (seed eq. 19): minimise f^T W f subject to T f = tau, over the generalised thrusts f
+/// of hf_geometry.h (one column per tunnel/fixed thruster, two (fx, fy) per azimuth and per
+/// main propeller with rudder). W is diagonal, W_jj = 1 / max_fwd_N^2 of the column's thruster,
+/// so that the weighting "has an inverse relationship with the maximum thrust" (seed, after
+/// eq. 19) and f^T W f is the sum of squared thrust utilisations (dimensionless).
+/// Closed form of the KKT system (seed eq. 22-23):  f = W^-1 T^T (T W^-1 T^T)^-1 tau.
+///
+/// Per-call cost: with no active constraint, one 3 x m matrix-vector product on factors
+/// precomputed when the readiness mask or the limits change. With active constraints (rudder
+/// limit, saturation), one 3x3 Cholesky solve per iteration, at most HF_MP_MAX_ITER iterations
+/// per pass and at most 1 + HF_DOF + HF_MP_BISECT passes when the demand is infeasible.
+/// No heap, no recursion, all workspaces inside hf_minpower_t. See docs/minpower.md.
+#ifndef HF_MINPOWER_H
+#define HF_MINPOWER_H
+
+#include "hf_geometry.h"
+#include "hf_types.h"
+#include "hf_vessel.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/// Bound on the active-set iterations of one allocation pass: every iteration either changes
+/// the mode of a main propeller (at most twice each) or fixes one thruster at a limit.
+#define HF_MP_MAX_ITER (3 * HF_MAX_THRUSTERS + 2)
+
+/// Bisection steps on the scale of the yielding axis when the demand is infeasible
+/// (resolution 2^-HF_MP_BISECT of that axis' demand).
+#define HF_MP_BISECT 12
+
+/// Output flags (bit set, hf_minpower_output_t.flags).
+#define HF_MP_FLAG_SATURATED     (1U << 0) ///< at least one thruster is at its thrust limit
+#define HF_MP_FLAG_INFEASIBLE    (1U << 1) ///< tau could not be met; tau_achieved differs
+#define HF_MP_FLAG_RUDDER_LIMIT  (1U << 2) ///< a main propeller's rudder angle is at its limit
+#define HF_MP_FLAG_ASTERN        (1U << 3) ///< a main propeller pushes astern (along -x only)
+#define HF_MP_FLAG_UNDERACTUATED (1U << 4) ///< ready thrusters span fewer than 3 DOF
+#define HF_MP_FLAG_BAD_INPUT     (1U << 5) ///< non-finite tau: output is all zero thrust
+#define HF_MP_FLAG_NO_THRUSTER   (1U << 6) ///< no ready thruster at all: output is zero
+
+/// How a main propeller with rudder is handled when its virtual azimuth angle exceeds the
+/// rudder limit.
+typedef enum {
+    /// The seed's procedure: clamp the angle to the nearest limit, FIX the force components
+    /// there (magnitude = the virtual azimuth's magnitude, capped at max_fwd_N), take them out
+    /// of the problem (tau -= their effect) and re-solve the reduced problem for the others.
+    HF_MP_RUDDER_SEED = 0,
+    /// The better variant (default): clamp the angle, keep the thrust magnitude FREE along the
+    /// clamped direction (one axial column at that angle) and re-solve. Never costs more than
+    /// HF_MP_RUDDER_SEED on the same demand when no other limit is active.
+    HF_MP_RUDDER_FREE = 1
+} hf_mp_rudder_mode_t;
+
+/// Configuration.
+typedef struct {
+    hf_mp_rudder_mode_t rudder_mode;
+    /// Axes in the order they are KEPT when the demand is infeasible: priority[0] is kept
+    /// longest, priority[2] yields first. Values 0 = surge X, 1 = sway Y, 2 = yaw N, a
+    /// permutation. Default {2, 1, 0}: yaw kept first (a heading loss turns the hull beam-on
+    /// to the weather and multiplies the load), then sway, then surge.
+    uint8_t priority[HF_DOF];
+} hf_minpower_config_t;
+
+/// Result of one allocation.
+typedef struct {
+    uint32_t m;                     ///< number of generalised thrusts (columns of T)
+    hf_real_t f[HF_MAX_GEN];        ///< generalised thrusts in hf_cfgmat_t column order, N
+    hf_real_t tau_achieved[HF_DOF]; ///< T f: N, N, N m
+    hf_real_t cost;                 ///< f^T W f = sum (f_j / max_fwd_j)^2, dimensionless
+    uint32_t flags;                 ///< HF_MP_FLAG_* bits
+    uint32_t iterations;            ///< active-set iterations used (all passes)
+    uint32_t passes;                ///< allocation passes (1 when tau was feasible)
+} hf_minpower_output_t;
+
+/// Counters (never reset by step; cleared by hf_minpower_reset).
+typedef struct {
+    uint32_t steps;
+    uint32_t saturated;
+    uint32_t infeasible;
+    uint32_t rudder_limited;
+    uint32_t underactuated;
+    uint32_t bad_input;
+    uint32_t refactor; ///< times the precomputed factors were rebuilt
+} hf_minpower_counters_t;
+
+/// One working column of an allocation pass (internal; in the header for static sizing).
+typedef struct {
+    hf_real_t c[HF_DOF]; ///< normalised column of T
+    hf_real_t winv;      ///< normalised W^-1 entry
+    uint8_t thr;         ///< thruster index
+    uint8_t slot;        ///< 0: x/axial value, 1: y value
+} hf_mp_col_t;
+
+/// Allocator state. Caller-owned; initialise with hf_minpower_init. Size is a few kB.
+typedef struct {
+    hf_minpower_config_t cfg;
+    hf_cfgmat_t T; ///< SI configuration matrix (hf_geometry.h)
+    uint32_t n_thr;
+    uint8_t type[HF_MAX_THRUSTERS];      ///< hf_thruster_type_t
+    hf_real_t max_fwd[HF_MAX_THRUSTERS]; ///< N (current, see hf_minpower_set_limits)
+    hf_real_t max_rev[HF_MAX_THRUSTERS]; ///< N
+    hf_real_t dir[HF_MAX_THRUSTERS];     ///< direction_rad
+    hf_real_t amin[HF_MAX_THRUSTERS];    ///< rudder limits relative to dir, rad
+    hf_real_t amax[HF_MAX_THRUSTERS];
+    hf_real_t px[HF_MAX_THRUSTERS]; ///< position, m
+    hf_real_t py[HF_MAX_THRUSTERS];
+    hf_real_t f_ref;    ///< force scale, N (largest max_fwd)
+    hf_real_t l_ref;    ///< moment-arm scale, m (largest |x|, |y|, >= 1)
+    hf_mask_t all_mask; ///< thrusters that have columns
+
+    /* Factors for the current readiness mask (rebuilt when it or a limit changes). */
+    bool valid;
+    hf_mask_t ready;
+    uint32_t rank;                      ///< rank of T over the ready columns
+    hf_real_t pinv[HF_MAX_GEN][HF_DOF]; ///< normalised W^-1 T^T (T W^-1 T^T)^-1
+
+    /* Workspace of one pass. */
+    uint8_t mode[HF_MAX_THRUSTERS];
+    hf_real_t fix[HF_MAX_THRUSTERS][2]; ///< fixed force (normalised body x, y / axial)
+    hf_real_t val[HF_MAX_THRUSTERS][2]; ///< current solution per thruster (normalised)
+    hf_real_t ang[HF_MAX_THRUSTERS];    ///< clamped direction for main propellers, rad
+    hf_mp_col_t cols[HF_MAX_GEN];
+    hf_real_t best_f[HF_MAX_GEN]; ///< last feasible pass during bisection (SI)
+    hf_real_t pass_f[HF_MAX_GEN]; ///< result of the current pass (SI)
+
+    hf_minpower_counters_t err;
+} hf_minpower_t;
+
+/// Defaults: HF_MP_RUDDER_FREE, priority {2, 1, 0} (yaw, sway, surge).
+void hf_minpower_config_default(hf_minpower_config_t *cfg);
+
+/// Build the allocator for a vessel. cfg NULL means defaults. All thrusters start ready.
+/// Returns HF_E_ARG (NULL vessel/self, bad priority permutation), HF_E_RANGE (max_fwd_N <= 0,
+/// max_rev_N < 0, non-finite limits, rudder limits not within (-pi/2, pi/2) or min > max),
+/// HF_E_CAPACITY / HF_E_CONFIG from hf_cfgmat_build. Vertical thrusters are ignored.
+/// Cost: O(n_thrusters) plus one factorisation.
+hf_status_t hf_minpower_init(hf_minpower_t *self, const hf_vessel_t *vessel,
+                             const hf_minpower_config_t *cfg);
+
+/// Clear the counters and mark all thrusters ready again (factors rebuilt on the next step).
+void hf_minpower_reset(hf_minpower_t *self);
+
+/// Change a thruster's limits at run time (derating, power limitation); takes effect on the
+/// next step (the weights W change too, the factors are rebuilt once). idx is the thruster
+/// index (not id). Returns HF_E_ARG for a bad index, HF_E_RANGE for max_fwd_N <= 0,
+/// max_rev_N < 0 or non-finite values (nothing changed then).
+hf_status_t hf_minpower_set_limits(hf_minpower_t *self, uint32_t idx, hf_real_t max_fwd_N,
+                                   hf_real_t max_rev_N);
+
+/// Allocate tau = [X N, Y N, N N m] (body frame) over the thrusters in ready_mask (bit i =
+/// thruster index i; bits of vertical or absent thrusters are ignored). Failed thrusters get
+/// exactly zero. A changed mask is taken into account in this very call (factors rebuilt).
+/// Never fails: non-finite tau gives zero thrust and HF_MP_FLAG_BAD_INPUT; an infeasible tau
+/// gives the best effort by the priority with HF_MP_FLAG_INFEASIBLE. Every output value is
+/// finite and no thruster exceeds its limit (tunnel: max_fwd/max_rev by sign; azimuth:
+/// magnitude <= max_fwd; main: forward magnitude <= max_fwd within the rudder limits, astern
+/// only along -x with magnitude <= max_rev).
+void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
+                      hf_minpower_output_t *out);
+
+/// The bare closed form f = W^-1 T^T (T W^-1 T^T)^-1 tau (seed eq. 23) over the thrusters in
+/// ready_mask, ignoring every limit and the rudder: the "no active constraint" kernel for
+/// benchmarks and references. out->f has out->m entries (SI, N); failed columns are zero;
+/// out->flags has HF_MP_FLAG_UNDERACTUATED when rank < 3 (then a priority-damped least
+/// squares). Cost: 3 m multiply-adds when the factors are current (same mask as last call).
+/// Non-finite tau gives zero f and HF_MP_FLAG_BAD_INPUT.
+void hf_minpower_solve_eq(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
+                          hf_minpower_output_t *out);
+
+/// f^T W f of a generalised thrust vector (SI), dimensionless.
+hf_real_t hf_minpower_cost(const hf_minpower_t *self, const hf_real_t f[HF_MAX_GEN]);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

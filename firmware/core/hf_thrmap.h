@@ -1,0 +1,100 @@
+/// @file hf_thrmap.h
+/// Thruster mapping: generalised thrusts (hf_cfgmat_t column order, as produced by the
+/// allocators) -> per-thruster command: signed thrust, azimuth / rudder angle, shaft speed.
+///
+///  - Shaft speed from the bollard-pull law thrust = k n |n| (seed 001 eq. 24-25, K):
+///    n = sign(F) sqrt(|F| / k), rev/s.
+///  - Azimuth: angle = atan2(fy, fx) (seed eq. 18), thrust = |(fx, fy)|. Where the thruster
+///    can reverse (max_rev_N > 0) and the wanted direction is more than 90 deg from the current
+///    angle, it is commanded at angle + pi with negative thrust instead of slewing through more
+///    than 90 deg (the seed blames a 180 deg slew, pushing sideways meanwhile, for transients).
+///    Reversal is only chosen when the reverse rating covers the thrust (|F| <= max_rev_N).
+///  - Main propeller with rudder: forward thrust = |(fx, fy)| at rudder angle atan2(fy, fx)
+///    clamped to the rudder limits; astern (fx < 0 along the shaft): thrust -|fx| with the
+///    rudder amidships (a rudder gives no useful side force astern).
+///  - Tunnel / fixed: thrust = f along the fixed axis, angle = 0.
+/// Every command is finite and within the thruster's limits; clamping is flagged and counted.
+/// Angles are in the thruster's command frame: body-frame thrust angle = direction_rad + angle.
+#ifndef HF_THRMAP_H
+#define HF_THRMAP_H
+
+#include "hf_geometry.h"
+#include "hf_types.h"
+#include "hf_vessel.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/// Command flags (hf_thr_cmd_t.flags and the OR of all in hf_thrmap_output_t.flags).
+#define HF_TM_FLAG_CLAMPED   (1U << 0) ///< thrust magnitude limited to the rating
+#define HF_TM_FLAG_ANGLE_LIM (1U << 1) ///< angle limited (rudder limit or azimuth sector)
+#define HF_TM_FLAG_REVERSED  (1U << 2) ///< azimuth reversed instead of a > 90 deg slew
+#define HF_TM_FLAG_BAD_INPUT (1U << 3) ///< non-finite force or angle in: zero thrust commanded
+#define HF_TM_FLAG_ASTERN    (1U << 4) ///< main propeller astern, rudder amidships
+#define HF_TM_FLAG_OFF       (1U << 5) ///< thruster has no column (vertical): zero command
+
+/// One thruster's command.
+typedef struct {
+    hf_real_t thrust_N;  ///< signed thrust along the shaft, N (negative = reverse / astern)
+    hf_real_t angle_rad; ///< azimuth or rudder angle in the command frame, rad (0 for tunnels)
+    hf_real_t speed_rps; ///< shaft speed, rev/s, sign of thrust_N
+    uint32_t flags;      ///< HF_TM_FLAG_*
+} hf_thr_cmd_t;
+
+/// Commands of all thrusters, indexed like hf_vessel_t.thr.
+typedef struct {
+    uint32_t n;
+    hf_thr_cmd_t cmd[HF_MAX_THRUSTERS];
+    uint32_t flags; ///< OR of the per-thruster flags
+} hf_thrmap_output_t;
+
+/// Counters, cleared by hf_thrmap_reset.
+typedef struct {
+    uint32_t steps;
+    uint32_t clamped;
+    uint32_t reversed;
+    uint32_t bad_input;
+} hf_thrmap_counters_t;
+
+/// Mapping state (caller-owned).
+typedef struct {
+    hf_cfgmat_t T; ///< column map (which columns belong to whom)
+    uint32_t n_thr;
+    hf_thruster_cfg_t thr[HF_MAX_THRUSTERS]; ///< copy of the thruster configuration
+    hf_thrmap_counters_t err;
+} hf_thrmap_t;
+
+/// Initialise from the vessel. Returns HF_E_ARG on NULL, HF_E_RANGE when a thruster has
+/// k_thrust_N_s2 <= 0, max_fwd_N <= 0, max_rev_N < 0, non-finite values or angle_min_rad >
+/// angle_max_rad; errors of hf_cfgmat_build. Cost O(n_thrusters).
+hf_status_t hf_thrmap_init(hf_thrmap_t *self, const hf_vessel_t *vessel);
+
+/// Clear the counters.
+void hf_thrmap_reset(hf_thrmap_t *self);
+
+/// Map generalised thrusts f (N, hf_cfgmat_t column order, T.m entries) to commands.
+/// angle_now_rad[i]: the current (measured or last commanded) angle of thruster i in its command
+/// frame, used to choose reversal over a > 90 deg slew; NULL means all zero; a non-finite entry
+/// is treated as 0. A non-finite force gives zero thrust for that thruster (angle held).
+/// Never fails; every output is finite and within limits. Cost O(n_thrusters), one atan2 and
+/// one sqrt per azimuth.
+void hf_thrmap_step(hf_thrmap_t *self, const hf_real_t f[HF_MAX_GEN],
+                    const hf_real_t angle_now_rad[HF_MAX_THRUSTERS], hf_thrmap_output_t *out);
+
+/// Map one thruster: fx, fy are its generalised thrusts (fy ignored for tunnel/fixed, whose
+/// fx is the axial thrust). Same rules as hf_thrmap_step.
+void hf_thrmap_one(const hf_thruster_cfg_t *cfg, hf_real_t fx_N, hf_real_t fy_N,
+                   hf_real_t angle_now_rad, hf_thr_cmd_t *cmd);
+
+/// Shaft speed for a thrust: n = sign(F) sqrt(|F| / k), rev/s. k <= 0 or non-finite input
+/// gives 0.
+hf_real_t hf_thrmap_speed_rps(hf_real_t thrust_N, hf_real_t k_thrust_N_s2);
+
+/// Thrust for a shaft speed: k n |n|, N (inverse of hf_thrmap_speed_rps). Non-finite gives 0.
+hf_real_t hf_thrmap_thrust_N(hf_real_t speed_rps, hf_real_t k_thrust_N_s2);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
