@@ -1,0 +1,21 @@
+# tests/plant_app: the LCM types and the hf-plant application (scenario loader, CLI, CSV,
+# lockstep over LCM). Only where the plant is built (host, host-release, host-asan presets).
+if(NOT TARGET hf_lcm_c)
+  return()
+endif()
+
+set(HF_TEST_PY ${HF_PYTHON})
+set(here ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Generated C types: round trip, refusal of bad buffers, no heap in encode/decode.
+add_executable(test_lcm_types test_lcm_types.c)
+target_include_directories(test_lcm_types PRIVATE ${CMOCKA_INCLUDE_DIR})
+target_link_libraries(test_lcm_types PRIVATE hf_lcm_c hf_core ${CMOCKA_LIBRARY})
+target_link_options(test_lcm_types PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
+hf_target_warnings(test_lcm_types)
+add_test(NAME test_lcm_types COMMAND test_lcm_types)
+set_tests_properties(test_lcm_types PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+
+# Static rules on the .lcm sources (fixed-size arrays only, timestamp first, comments).
+add_test(NAME test_lcm_types__checker_self_test COMMAND ${HF_TEST_PY} ${here}/check_lcm_types.py --self-test)
+add_test(NAME test_lcm_types__fixed_size_only COMMAND ${HF_TEST_PY} ${here}/check_lcm_types.py ${HF_LCM_FILES})
