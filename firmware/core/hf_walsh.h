@@ -158,12 +158,14 @@ typedef struct {
     uint32_t n; ///< read-only: thrusters
     uint32_t d; ///< read-only: DOFs
     uint32_t log2n;
-    uint8_t row[HF_WALSH_MAX_D];                 ///< read-only: sequency index r_j of row j of T
-    uint8_t had[HF_WALSH_MAX_D];                 ///< Hadamard index of row j (bitrev(gray(r_j)))
-    hf_real_t q[HF_WALSH_MAX_D];                 ///< read-only: signed q_j (T row j = q_j W[r_j])
-    hf_real_t s[HF_WALSH_MAX_D];                 ///< 1 / (n q_j)
-    uint8_t null_row[HF_WALSH_MAX_N];            ///< read-only: sequency indices of N (n-d of them)
-    uint8_t null_had[HF_WALSH_MAX_N];            ///< their Hadamard indices
+    uint8_t row[HF_WALSH_MAX_D];      ///< read-only: sequency index r_j of row j of T
+    uint8_t had[HF_WALSH_MAX_D];      ///< Hadamard index of row j (bitrev(gray(r_j)))
+    hf_real_t q[HF_WALSH_MAX_D];      ///< read-only: signed q_j (T row j = q_j W[r_j])
+    hf_real_t s[HF_WALSH_MAX_D];      ///< 1 / (n q_j)
+    uint8_t perm_idx[HF_WALSH_MAX_N]; ///< Hadamard position h -> row j of tau (0 if none)
+    hf_real_t perm_s[HF_WALSH_MAX_N]; ///< Hadamard position h -> s_j (0 at a null row)
+    uint8_t null_row[HF_WALSH_MAX_N]; ///< read-only: sequency indices of N (n-d of them)
+    uint8_t null_had[HF_WALSH_MAX_N]; ///< their Hadamard indices
     hf_real_t t[HF_WALSH_MAX_D][HF_WALSH_MAX_N]; ///< copy of T (fallback, achieved tau)
     hf_real_t max_fwd_N[HF_WALSH_MAX_N];
     hf_real_t max_rev_N[HF_WALSH_MAX_N];
@@ -203,11 +205,12 @@ hf_status_t hf_walsh_matrix(uint32_t log2n, int8_t w[HF_WALSH_MAX_N][HF_WALSH_MA
 void hf_walsh_config_default(hf_walsh_config_t *cfg, uint32_t n, uint32_t d);
 
 /// Detect T = Q W' and precompute the allocator.
-/// Returns HF_OK; HF_E_ARG for NULL, n not a power of two in 2..HF_WALSH_MAX_N, d out of
-/// 1..min(n, HF_WALSH_MAX_D), a non-finite entry, a bad tolerance or priority;
+/// Returns HF_OK; HF_E_ARG for NULL, n < 2, d < 1, d > n, a non-finite entry of T, a bad
+/// tolerance or priority; HF_E_CAPACITY for n > HF_WALSH_MAX_N or d > HF_WALSH_MAX_D;
 /// HF_E_RANGE for max_fwd_N <= 0, max_rev_N < 0 or non-finite limits;
-/// HF_E_NOT_WALSH when a row of T is not (within rel_tol) a multiple of one Walsh row (this
-/// includes a zero row); HF_E_SINGULAR when two rows of T use the same Walsh row (rank < d).
+/// HF_E_NOT_WALSH when n is not a power of two or a row of T is not (within rel_tol) a
+/// multiple of one Walsh row (this includes a zero row); HF_E_SINGULAR when two rows of T
+/// use the same Walsh row (rank < d). Any error means: use another allocator.
 /// On error *self is left in a safe state (n = 0: every step gives zero thrust).
 /// Cost O(d n^2).
 hf_status_t hf_walsh_init(hf_walsh_t *self, const hf_walsh_config_t *cfg);
