@@ -19,3 +19,11 @@ set_tests_properties(test_lcm_types PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPU
 # Static rules on the .lcm sources (fixed-size arrays only, timestamp first, comments).
 add_test(NAME test_lcm_types__checker_self_test COMMAND ${HF_TEST_PY} ${here}/check_lcm_types.py --self-test)
 add_test(NAME test_lcm_types__fixed_size_only COMMAND ${HF_TEST_PY} ${here}/check_lcm_types.py ${HF_LCM_FILES})
+
+# Scenario loader (GoogleTest; links the app library, not the physics).
+find_package(GTest REQUIRED)
+add_executable(test_scenario test_scenario.cpp)
+target_compile_definitions(test_scenario PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(test_scenario PRIVATE hf_plant_app GTest::gtest GTest::gtest_main)
+hf_target_warnings(test_scenario)
+add_test(NAME test_scenario COMMAND test_scenario)
