@@ -1,0 +1,40 @@
+// hf-plant: the holdfast plant simulator application (see cli.hpp, docs/scenarios.md).
+#include "cli.hpp"
+#include "runner.hpp"
+#include "scenario.hpp"
+
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#ifndef HF_SOURCE_DIR
+#define HF_SOURCE_DIR ""
+#endif
+
+int main(int argc, char **argv)
+{
+    hfapp::Options opt;
+    std::string err;
+    if (!hfapp::parse_cli(argc, argv, opt, err)) {
+        std::fprintf(stderr, "%s\n%s", err.c_str(), hfapp::usage());
+        return hfapp::kExitUsage;
+    }
+    if (opt.help) {
+        std::fputs(hfapp::usage(), stdout);
+        return hfapp::kExitOk;
+    }
+    hfapp::Scenario sc;
+    if (!hfapp::load_scenario(opt.scenario, HF_SOURCE_DIR, sc, err)) {
+        std::fprintf(stderr, "hf-plant: %s\n", err.c_str());
+        return hfapp::kExitSetup;
+    }
+    try {
+        hfapp::Runner runner(sc, opt);
+        const hfapp::RunStats st = runner.run();
+        hfapp::print_summary(stdout, sc, opt, st);
+        return hfapp::exit_code(st);
+    } catch (const std::exception &e) {
+        std::fprintf(stderr, "hf-plant: %s\n", e.what());
+        return hfapp::kExitSetup;
+    }
+}
