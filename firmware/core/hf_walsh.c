@@ -774,21 +774,16 @@ static inline int32_t cond_neg(int32_t x, int32_t m)
     return (x ^ m) - m;
 }
 
-void hf_walsh_alloc_q31(const hf_walsh_t *self, const q31_t *tau_q, q31_t *f_q)
+/* The integer allocation in Q(31-g): v = H v0, thrust i is v[i] * 2^g in Q31 (may exceed the
+ * Q31 range: the callers saturate). Supported failure sets only. */
+static void alloc_q31_core(const hf_walsh_t *self, const q31_t *tau_q, int32_t *v)
 {
     const uint32_t n = self->n;
     const uint32_t d = self->d;
     const uint32_t g = self->fixed.guard;
-    if (!hf_walsh_q31_supported(self)) {
-        for (uint32_t i = 0; i < n; ++i) {
-            f_q[i] = 0;
-        }
-        return;
-    }
     /* v[had_j] = sign(q_j) tau_q_j in Q(31-g) (rounded shift by the g guard bits): with
      * cap_j = n |q_j| f_full the scalings 1/(n q_j) of eq. 13 reduce to the sign. Since
      * 2^g > 2d, sum |v| < 2^31 even with the failure term below. */
-    int32_t v[HF_WALSH_MAX_N];
     for (uint32_t i = 0; i < n; ++i) {
         v[i] = 0;
     }
@@ -803,11 +798,24 @@ void hf_walsh_alloc_q31(const hf_walsh_t *self, const q31_t *tau_q, q31_t *f_q)
         v[self->null_had[0]] = lambda;
     }
     fwht_i32(v, n);
-    for (uint32_t i = 0; i < n; ++i) {
-        f_q[i] = hf_q31_shl_sat(v[i], g);
-    }
     if (self->mode == HF_WALSH_MODE_NULLSPACE) {
-        f_q[self->failed_idx[0]] = 0;
+        v[self->failed_idx[0]] = 0; /* exactly 0 already in integer arithmetic */
+    }
+}
+
+void hf_walsh_alloc_q31(const hf_walsh_t *self, const q31_t *tau_q, q31_t *f_q)
+{
+    const uint32_t n = self->n;
+    if (!hf_walsh_q31_supported(self)) {
+        for (uint32_t i = 0; i < n; ++i) {
+            f_q[i] = 0;
+        }
+        return;
+    }
+    int32_t v[HF_WALSH_MAX_N];
+    alloc_q31_core(self, tau_q, v);
+    for (uint32_t i = 0; i < n; ++i) {
+        f_q[i] = hf_q31_shl_sat(v[i], self->fixed.guard);
     }
 }
 
@@ -851,14 +859,19 @@ void hf_walsh_step_q31(hf_walsh_t *self, const q31_t *tau_q, hf_walsh_q31_output
         out->used_real = true;
         return;
     }
-    hf_walsh_alloc_q31(self, tau_q, out->f);
+    int32_t v[HF_WALSH_MAX_N];
+    alloc_q31_core(self, tau_q, v);
     hf_mask_t sat = 0;
     for (uint32_t i = 0; i < n; ++i) {
-        const q31_t c = hf_q31_clamp(out->f[i], -fx->lim_rev[i], fx->lim_fwd[i]);
-        if (c != out->f[i]) {
+        /* Clamp the unsaturated value, so that hitting the Q31 range (the full scale) is
+         * reported like hitting a thruster limit. */
+        const int64_t wide = (int64_t)v[i] * ((int64_t)1 << fx->guard);
+        const int64_t lo = -(int64_t)fx->lim_rev[i];
+        const int64_t hi = (int64_t)fx->lim_fwd[i];
+        if (wide > hi || wide < lo) {
             sat |= (hf_mask_t)1U << i;
         }
-        out->f[i] = c;
+        out->f[i] = (q31_t)(wide > hi ? hi : (wide < lo ? lo : wide));
     }
     out->saturated = sat;
     if (sat != 0U) {
