@@ -27,3 +27,12 @@ target_compile_definitions(test_scenario PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE
 target_link_libraries(test_scenario PRIVATE hf_plant_app GTest::gtest GTest::gtest_main)
 hf_target_warnings(test_scenario)
 add_test(NAME test_scenario COMMAND test_scenario)
+if(HF_LCM_TYPES_JAR)
+  add_test(NAME test_lcm_types__java_jar_has_all_types
+           COMMAND ${HF_TEST_PY} ${here}/check_lcm_types.py --jar ${HF_LCM_TYPES_JAR} ${HF_LCM_FILES})
+endif()
+# Python types: import from the build tree, round trip, constants.
+add_test(NAME test_lcm_types__python_round_trip
+         COMMAND ${HF_TEST_PY} ${here}/test_lcm_python.py)
+set_tests_properties(test_lcm_types__python_round_trip PROPERTIES
+                     ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}")

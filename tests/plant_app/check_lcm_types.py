@@ -2,7 +2,8 @@
 """Static rules for lcm_types/*.lcm (docs/lcm.md): one package `holdfast`; first field
 `int64_t timestamp_us`; no strings and no variable-length arrays (every dimension an integer
 literal or a const of the same struct), so lcm-gen's C decoder never allocates; a comment above
-every field (consecutive fields without a blank line may share one comment). Usage: check_lcm_types.py FILE.lcm... ; --self-test checks the checker on bad text.
+every field (consecutive fields without a blank line may share one comment). Usage: check_lcm_types.py FILE.lcm... ; --self-test checks the checker on bad text;
+--jar JAR FILE.lcm... checks that the jar holds a class per type.
 """
 import re
 import sys
@@ -90,9 +91,25 @@ struct good_t {
     return ok
 
 
+def check_jar(jar, lcm_files):
+    """Every type has its class in the Java jar (what lcm-spy needs to decode it)."""
+    import os
+    import zipfile
+    names = set(zipfile.ZipFile(jar).namelist())
+    missing = []
+    for f in lcm_files:
+        t = os.path.splitext(os.path.basename(f))[0]
+        if f"holdfast/{t}.class" not in names:
+            missing.append(t)
+    print(f"{jar}: {len(lcm_files) - len(missing)} of {len(lcm_files)} types", "missing: " + " ".join(missing) if missing else "")
+    return 1 if missing or not lcm_files else 0
+
+
 def main(argv):
     if argv[1:] == ["--self-test"]:
         return 0 if self_test() else 1
+    if len(argv) > 2 and argv[1] == "--jar":
+        return check_jar(argv[2], argv[3:])
     if len(argv) < 2:
         print(__doc__)
         return 2
