@@ -6,7 +6,8 @@ if(HF_PLANT_MODEL_SOURCES)
   # The plant is host-only and always double: it uses the firmware's vessel loader (hf_port)
   # and the double core types.
   target_link_libraries(hf_plant_model PUBLIC hf_port hf_core_f64)
-  target_compile_options(hf_plant_model PRIVATE -fno-math-errno)
+  # -fopenmp-simd: honour the `omp simd` reductions of the slow-drift sums (no OpenMP runtime).
+  target_compile_options(hf_plant_model PRIVATE -fno-math-errno -fopenmp-simd)
   hf_target_warnings(hf_plant_model)
 else()
   add_library(hf_plant_model INTERFACE)

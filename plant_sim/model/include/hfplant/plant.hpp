@@ -33,10 +33,12 @@
 #include <string>
 #include <vector>
 
-namespace hfplant {
+namespace hfplant
+{
 
 /// Any error while loading or checking plant data ("file: [plant.x] key: what is wrong").
-class Error : public std::runtime_error {
+class Error : public std::runtime_error
+{
   public:
     explicit Error(const std::string &what) : std::runtime_error(what) {}
 };
@@ -46,9 +48,9 @@ enum class VesselKind { Tanker3, Rov4 };
 
 /// Slow-drift (2nd-order) wave force model, seed 001 eq. 13.
 enum class SecondOrder {
-    None,   ///< no 2nd-order force (mean drift included only with Full / Newman)
-    Full,   ///< full double sum over all frequency pairs with the plant QTF (O(N^2) per sample)
-    Newman  ///< Newman's approximation T_jk = (T_jj + T_kk)/2 (O(N) per sample)
+    None,  ///< no 2nd-order force (mean drift included only with Full / Newman)
+    Full,  ///< full double sum over all frequency pairs with the plant QTF (O(N^2) per sample)
+    Newman ///< Newman's approximation T_jk = (T_jj + T_kk)/2 (O(N) per sample)
 };
 
 /// The environment of a run. All directions "coming from", compass, rad (see file comment).
@@ -116,26 +118,26 @@ enum : int32_t {
 
 /// What one thruster reports (and what it really does: `true_*` fields are never frozen).
 struct ThrusterFeedback {
-    double shaft_rps = 0.0;   ///< reported shaft speed, rev/s (frozen when FeedbackLost)
-    double angle_rad = 0.0;   ///< reported azimuth / rudder angle, rad (0 for fixed axes)
-    double thrust_N = 0.0;    ///< reported thrust along the present axis, N
+    double shaft_rps = 0.0; ///< reported shaft speed, rev/s (frozen when FeedbackLost)
+    double angle_rad = 0.0; ///< reported azimuth / rudder angle, rad (0 for fixed axes)
+    double thrust_N = 0.0;  ///< reported thrust along the present axis, N
     double true_shaft_rps = 0.0;
     double true_angle_rad = 0.0;
     double true_thrust_N = 0.0;
     /// Force on the hull in the body frame, N: fx, fy (horizontal) and fz (vertical thrusters).
     double fx_N = 0.0, fy_N = 0.0, fz_N = 0.0;
     FailureMode failure = FailureMode::None;
-    int32_t fault_flags = 0;     ///< HF_PLANT_FAULT_* bits
-    uint64_t bad_commands = 0;   ///< commands refused (NaN / inf) since construction
+    int32_t fault_flags = 0;   ///< HF_PLANT_FAULT_* bits
+    uint64_t bad_commands = 0; ///< commands refused (NaN / inf) since construction
 };
 
 /// Exact vessel state (the "truth"), low-frequency part (no wave-frequency motion).
 struct State {
     double time_s = 0.0;
-    double x_m = 0.0, y_m = 0.0, z_m = 0.0; ///< NED position of the body origin, m (z: ROV)
-    double psi_rad = 0.0;                   ///< heading, rad, wrapped to [-pi, pi)
+    double x_m = 0.0, y_m = 0.0, z_m = 0.0;       ///< NED position of the body origin, m (z: ROV)
+    double psi_rad = 0.0;                         ///< heading, rad, wrapped to [-pi, pi)
     double u_m_s = 0.0, v_m_s = 0.0, w_m_s = 0.0; ///< body velocity over ground, m/s
-    double r_rad_s = 0.0;                   ///< yaw rate, rad/s
+    double r_rad_s = 0.0;                         ///< yaw rate, rad/s
 };
 
 /// Generalised forces on the hull, body frame: [X N, Y N, Z N, N N m] (Z only for the ROV).
@@ -143,17 +145,17 @@ using Force4 = std::array<double, 4>;
 
 /// The loads of the last evaluated model state (end of the last step).
 struct Loads {
-    Force4 current{};  ///< current loads beyond the linear D(0) term: eq. 7-11 (tanker) or
-                       ///< the ROV's quadratic damping, relative to the water
-    Force4 wind{};     ///< eq. 12 (zero for the ROV)
-    Force4 wave2{};    ///< slow-drift 2nd-order wave force incl. mean drift, eq. 13
-    Force4 thrust{};   ///< sum of thruster forces (actual thrust along actual angles)
+    Force4 current{};        ///< current loads beyond the linear D(0) term: eq. 7-11 (tanker) or
+                             ///< the ROV's quadratic damping, relative to the water
+    Force4 wind{};           ///< eq. 12 (zero for the ROV)
+    Force4 wave2{};          ///< slow-drift 2nd-order wave force incl. mean drift, eq. 13
+    Force4 thrust{};         ///< sum of thruster forces (actual thrust along actual angles)
     Force4 linear_damping{}; ///< -D(0) nu_r
 };
 
 /// 1st-order wave-frequency motion superposed on the state (zero if first_order is off).
 struct WaveMotion {
-    double surge_m = 0.0, sway_m = 0.0, yaw_rad = 0.0;   ///< displacement, body axes
+    double surge_m = 0.0, sway_m = 0.0, yaw_rad = 0.0;       ///< displacement, body axes
     double surge_m_s = 0.0, sway_m_s = 0.0, yaw_rad_s = 0.0; ///< its time derivative
     double elevation_m = 0.0; ///< wave elevation at the earth origin, m
 };
@@ -161,12 +163,12 @@ struct WaveMotion {
 /// One sensor sample. Invalid or absent channels are NaN with the valid flag false.
 struct Measurement {
     double time_s = 0.0;
-    bool pos_valid = false;     ///< position fix (GNSS / USBL) present
+    bool pos_valid = false; ///< position fix (GNSS / USBL) present
     bool heading_valid = false;
-    bool vel_valid = false;     ///< body velocity (speed log / DVL)
+    bool vel_valid = false; ///< body velocity (speed log / DVL)
     bool yaw_rate_valid = false;
-    bool depth_valid = false;   ///< ROV only
-    bool wind_valid = false;    ///< anemometer (tanker only)
+    bool depth_valid = false; ///< ROV only
+    bool wind_valid = false;  ///< anemometer (tanker only)
     /// true when the channel produced a new sample at this call (its rate is due); a
     /// channel that is not due repeats its previous sample with fresh = false.
     bool pos_fresh = false, heading_fresh = false;
@@ -174,7 +176,7 @@ struct Measurement {
     /// measured heading (as a DP system does), including WF motion and antenna-lever errors.
     double north_m = 0.0, east_m = 0.0;
     double antenna_north_m = 0.0, antenna_east_m = 0.0; ///< raw antenna position, m
-    double heading_rad = 0.0;       ///< incl. WF yaw, wrapped to [-pi, pi)
+    double heading_rad = 0.0;                           ///< incl. WF yaw, wrapped to [-pi, pi)
     double u_m_s = 0.0, v_m_s = 0.0; ///< body velocity over ground incl. WF velocity
     double yaw_rate_rad_s = 0.0;
     double depth_m = 0.0;
@@ -189,7 +191,8 @@ struct VesselData; // the parsed vessel file: thrusters + [plant.*] (hfplant/ves
 class PlantImpl;
 
 /// The simulated vessel.
-class Plant {
+class Plant
+{
   public:
     /// Load the vessel file (its [[thruster]] tables and [plant.*] sections) and build the
     /// plant at rest at the earth origin, heading 0, time 0. Throws Error.

@@ -1,0 +1,51 @@
+/// @file thruster.hpp
+/// Thruster dynamics: shaft speed with an acceleration limit, first-order thrust lag, azimuth /
+/// rudder slew limit with the force along the ACTUAL angle while it turns, and failures.
+#pragma once
+
+#include "hf_vessel.h"
+#include "hfplant/plant.hpp"
+
+namespace hfplant
+{
+
+/// One thruster. Thrust is k n|n| (n the shaft speed, rev/s) clamped to the rating, lagged by
+/// time_const_s; the angle moves toward its command at angle_rate_rad_s (full-rotation
+/// azimuths take the shorter way round; sector azimuths and rudders move inside their limits).
+class Thruster
+{
+  public:
+    Thruster() = default;
+    explicit Thruster(const hf_thruster_cfg_t &cfg);
+    /// New command (see ThrusterCommand for NaN handling). Ignored while StuckCommand.
+    void command(const ThrusterCommand &c);
+    void fail(FailureMode mode, double value);
+    void clear();
+    /// Advance by dt (> 0): exact for the rate limits and the exponential lag.
+    void step(double dt);
+    /// Body-frame force and moment of the present actual thrust and angle: X, Y, Z, N.
+    Force4 force() const;
+    ThrusterFeedback feedback() const;
+    const hf_thruster_cfg_t &cfg() const
+    {
+        return cfg_;
+    }
+    /// Actual thrust direction in the body frame (direction_rad + angle), rad.
+    double direction() const;
+
+  private:
+    bool full_rotation() const;
+    hf_thruster_cfg_t cfg_{};
+    // command
+    double n_cmd_ = 0.0, a_cmd_ = 0.0;
+    ThrusterCommand last_cmd_{};
+    // state
+    double n_ = 0.0, thrust_ = 0.0, angle_ = 0.0;
+    FailureMode fail_ = FailureMode::None;
+    double stuck_angle_ = 0.0, derate_ = 1.0;
+    ThrusterFeedback frozen_{};
+    bool saturated_ = false, bad_ = false;
+    uint64_t bad_count_ = 0;
+};
+
+} // namespace hfplant
