@@ -19,6 +19,7 @@
 #define HF_MINPOWER_H
 
 #include "hf_geometry.h"
+#include "hf_linalg.h"
 #include "hf_types.h"
 #include "hf_vessel.h"
 
@@ -96,7 +97,8 @@ typedef struct {
     uint8_t slot;        ///< 0: x/axial value, 1: y value
 } hf_mp_col_t;
 
-/// Allocator state. Caller-owned; initialise with hf_minpower_init. Size is a few kB.
+/// Allocator state. Caller-owned; initialise with hf_minpower_init. Everything below the
+/// public functions is internal (in the header for static sizing only). About 5 kB (double).
 typedef struct {
     hf_minpower_config_t cfg;
     hf_cfgmat_t T; ///< SI configuration matrix (hf_geometry.h)
@@ -109,23 +111,25 @@ typedef struct {
     hf_real_t amax[HF_MAX_THRUSTERS];
     hf_real_t px[HF_MAX_THRUSTERS]; ///< position, m
     hf_real_t py[HF_MAX_THRUSTERS];
-    hf_real_t f_ref;    ///< force scale, N (largest max_fwd)
+    hf_real_t f_ref;    ///< force scale, N (largest max_fwd at init)
     hf_real_t l_ref;    ///< moment-arm scale, m (largest |x|, |y|, >= 1)
     hf_mask_t all_mask; ///< thrusters that have columns
 
     /* Factors for the current readiness mask (rebuilt when it or a limit changes). */
     bool valid;
     hf_mask_t ready;
-    uint32_t rank;                      ///< rank of T over the ready columns
-    hf_real_t pinv[HF_MAX_GEN][HF_DOF]; ///< normalised W^-1 T^T (T W^-1 T^T)^-1
+    uint32_t rank;                      ///< numerical rank of T over the ready columns
+    hf_real_t winv[HF_MAX_THRUSTERS];   ///< normalised W^-1 per thruster, (max_fwd/f_ref)^2
+    hf_mat3_t mfull;                    ///< normalised T W^-1 T^T over the ready columns
+    hf_real_t pinv[HF_MAX_GEN][HF_DOF]; ///< normalised W^-1 T^T (T W^-1 T^T)^-1 (or ^+)
 
     /* Workspace of one pass. */
     uint8_t mode[HF_MAX_THRUSTERS];
-    hf_real_t fix[HF_MAX_THRUSTERS][2]; ///< fixed force (normalised body x, y / axial)
+    hf_real_t fix[HF_MAX_THRUSTERS][2]; ///< fixed force (normalised; axial value or body x, y)
     hf_real_t val[HF_MAX_THRUSTERS][2]; ///< current solution per thruster (normalised)
-    hf_real_t ang[HF_MAX_THRUSTERS];    ///< clamped direction for main propellers, rad
+    hf_real_t ang[HF_MAX_THRUSTERS];    ///< clamped body direction of a main propeller, rad
     hf_mp_col_t cols[HF_MAX_GEN];
-    hf_real_t best_f[HF_MAX_GEN]; ///< last feasible pass during bisection (SI)
+    hf_real_t best_f[HF_MAX_GEN]; ///< best feasible pass so far (SI)
     hf_real_t pass_f[HF_MAX_GEN]; ///< result of the current pass (SI)
 
     hf_minpower_counters_t err;

@@ -1,0 +1,891 @@
+/// @file hf_minpower.c
+/// Minimum-power (Lagrange) allocation, seed 001 eq. 19-25 and section 4. See hf_minpower.h and
+/// docs/minpower.md for the method, the rudder procedure and the saturation / priority rules.
+///
+/// Internally everything is non-dimensional so that one source is accurate in float and double:
+/// forces are divided by f_ref (largest rating), moments by f_ref * l_ref (largest arm). Then
+/// the normalised T W^-1 T^T has entries of order one.
+#include "hf_minpower.h"
+#include "hf_linalg.h"
+#include "hf_math.h"
+
+#if HF_REAL_IS_FLOAT
+#define MP_CHOL_TOL HF_R(1e-6) ///< relative Cholesky pivot below which T W^-1 T^T is singular
+#define MP_EIG_TOL  HF_R(1e-5) ///< relative eigenvalue treated as zero in the pseudo-inverse
+#define MP_FEAS_TOL HF_R(3e-5) ///< normalised residual of T f = tau still called "met"
+#define MP_SAT_TOL  HF_R(1e-6) ///< relative excess over a limit that counts as a violation
+#else
+#define MP_CHOL_TOL HF_R(1e-12)
+#define MP_EIG_TOL  HF_R(1e-10)
+#define MP_FEAS_TOL HF_R(1e-9)
+#define MP_SAT_TOL  HF_R(1e-12)
+#endif
+/// Below this normalised magnitude a virtual azimuth's angle is meaningless (in the cone).
+#define MP_TINY HF_R(1e-9)
+/// Components of a null-space normal smaller than this are taken as zero (under-actuation).
+#define MP_NORMAL_TOL HF_R(1e-3)
+
+#if HF_MP_MAX_ITER < 2 * HF_MAX_THRUSTERS + 1
+#error "HF_MP_MAX_ITER must cover one fix per thruster plus the rudder mode changes"
+#endif
+
+/// Per-thruster mode within one pass.
+enum {
+    MODE_OFF = 0,    ///< failed or no column: exactly zero
+    MODE_AXIAL = 1,  ///< tunnel / fixed: its one column, bounds [-max_rev, max_fwd]
+    MODE_AZ = 2,     ///< azimuth, or main propeller inside its rudder cone: (fx, fy) free
+    MODE_DIR = 3,    ///< main propeller: magnitude free along the clamped angle, [0, max_fwd]
+    MODE_ASTERN = 4, ///< main propeller along its shaft, [-max_rev, max_fwd] (astern: -x only)
+    MODE_FIXED = 5   ///< removed from the problem at the value in fix[]
+};
+
+void hf_minpower_config_default(hf_minpower_config_t *cfg)
+{
+    if (cfg == NULL) {
+        return;
+    }
+    cfg->rudder_mode = HF_MP_RUDDER_FREE;
+    cfg->priority[0] = 2U; /* yaw kept first */
+    cfg->priority[1] = 1U; /* then sway */
+    cfg->priority[2] = 0U; /* surge yields first */
+}
+
+static bool limits_ok(hf_real_t max_fwd, hf_real_t max_rev)
+{
+    return hf_isfinite(max_fwd) && hf_isfinite(max_rev) && max_fwd > HF_R(0.0) &&
+           max_rev >= HF_R(0.0);
+}
+
+hf_status_t hf_minpower_init(hf_minpower_t *self, const hf_vessel_t *vessel,
+                             const hf_minpower_config_t *cfg)
+{
+    if (self == NULL || vessel == NULL || vessel->n_thrusters > HF_MAX_THRUSTERS) {
+        return HF_E_ARG;
+    }
+    hf_minpower_config_t c;
+    if (cfg == NULL) {
+        hf_minpower_config_default(&c);
+    } else {
+        c = *cfg;
+    }
+    if (c.rudder_mode != HF_MP_RUDDER_SEED && c.rudder_mode != HF_MP_RUDDER_FREE) {
+        return HF_E_ARG;
+    }
+    uint32_t seen = 0;
+    for (uint32_t k = 0; k < HF_DOF; ++k) {
+        if (c.priority[k] >= HF_DOF) {
+            return HF_E_ARG;
+        }
+        seen |= 1U << c.priority[k];
+    }
+    if (seen != 7U) {
+        return HF_E_ARG;
+    }
+    const hf_status_t st = hf_cfgmat_build(&self->T, vessel);
+    if (st != HF_OK) {
+        return st;
+    }
+    self->cfg = c;
+    self->n_thr = vessel->n_thrusters;
+    self->f_ref = HF_R(0.0);
+    self->l_ref = HF_R(1.0);
+    self->all_mask = 0;
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        const hf_thruster_cfg_t *th = &vessel->thr[i];
+        self->type[i] = (uint8_t)th->type;
+        self->max_fwd[i] = th->max_fwd_N;
+        self->max_rev[i] = th->max_rev_N;
+        self->dir[i] = th->direction_rad;
+        self->amin[i] = th->angle_min_rad;
+        self->amax[i] = th->angle_max_rad;
+        self->px[i] = th->x_m;
+        self->py[i] = th->y_m;
+        if (self->T.thr_ncol[i] == 0U) {
+            continue; /* vertical: not part of the horizontal problem */
+        }
+        if (!limits_ok(th->max_fwd_N, th->max_rev_N)) {
+            return HF_E_RANGE;
+        }
+        if (th->type == HF_THR_MAIN_RUDDER) {
+            const hf_real_t lim = HF_R(0.5) * HF_PI;
+            if (!hf_isfinite(th->angle_min_rad) || !hf_isfinite(th->angle_max_rad) ||
+                !(th->angle_min_rad <= th->angle_max_rad) || !(th->angle_min_rad > -lim) ||
+                !(th->angle_max_rad < lim)) {
+                return HF_E_RANGE;
+            }
+        }
+        self->all_mask |= (hf_mask_t)1U << i;
+        self->f_ref = hf_max(self->f_ref, th->max_fwd_N);
+        self->l_ref = hf_max(self->l_ref, hf_max(hf_fabs(th->x_m), hf_fabs(th->y_m)));
+    }
+    if (!(self->f_ref > HF_R(0.0))) {
+        self->f_ref = HF_R(1.0); /* no horizontal thruster: step returns zero, flagged */
+    }
+    hf_minpower_reset(self);
+    return HF_OK;
+}
+
+void hf_minpower_reset(hf_minpower_t *self)
+{
+    if (self == NULL) {
+        return;
+    }
+    self->valid = false;
+    self->ready = self->all_mask;
+    self->rank = 0;
+    hf_minpower_counters_t z = {0, 0, 0, 0, 0, 0, 0};
+    self->err = z;
+}
+
+hf_status_t hf_minpower_set_limits(hf_minpower_t *self, uint32_t idx, hf_real_t max_fwd_N,
+                                   hf_real_t max_rev_N)
+{
+    if (self == NULL || idx >= self->n_thr) {
+        return HF_E_ARG;
+    }
+    if (!limits_ok(max_fwd_N, max_rev_N)) {
+        return HF_E_RANGE;
+    }
+    self->max_fwd[idx] = max_fwd_N;
+    self->max_rev[idx] = max_rev_N;
+    self->valid = false;
+    return HF_OK;
+}
+
+/* Normalised column j of T (moment row divided by l_ref). */
+static void tcol(const hf_minpower_t *self, uint32_t j, hf_real_t c[HF_DOF])
+{
+    c[0] = self->T.t[0][j];
+    c[1] = self->T.t[1][j];
+    c[2] = self->T.t[2][j] / self->l_ref;
+}
+
+/* Normalised column of a thrust at body angle a from thruster i's position. */
+static void angle_col(const hf_minpower_t *self, uint32_t i, hf_real_t a, hf_real_t c[HF_DOF])
+{
+    const hf_real_t ca = hf_cos(a);
+    const hf_real_t sa = hf_sin(a);
+    c[0] = ca;
+    c[1] = sa;
+    c[2] = (self->px[i] * sa - self->py[i] * ca) / self->l_ref;
+}
+
+static void add_outer(hf_mat3_t *m, const hf_real_t c[HF_DOF], hf_real_t w)
+{
+    for (uint32_t r = 0; r < HF_DOF; ++r) {
+        for (uint32_t s = 0; s < HF_DOF; ++s) {
+            m->m[r][s] += w * c[r] * c[s];
+        }
+    }
+}
+
+/* Rebuild W^-1, T W^-1 T^T and the closed-form gain W^-1 T^T (T W^-1 T^T)^-1 (seed eq. 23)
+ * for the ready set. Called only when the mask or a limit changed. */
+static void refactor(hf_minpower_t *self, hf_mask_t ready)
+{
+    hf_mat3_t minv;
+    hf_mat3_t l;
+    self->ready = ready & self->all_mask;
+    for (uint32_t r = 0; r < HF_DOF; ++r) {
+        for (uint32_t s = 0; s < HF_DOF; ++s) {
+            self->mfull.m[r][s] = HF_R(0.0);
+        }
+    }
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        const hf_real_t q = self->max_fwd[i] / self->f_ref;
+        self->winv[i] = q * q; /* W_jj = 1 / max_fwd^2, normalised */
+    }
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        const uint32_t i = self->T.col_thr[j];
+        if (((self->ready >> i) & 1U) == 0U) {
+            continue;
+        }
+        hf_real_t c[HF_DOF];
+        tcol(self, j, c);
+        add_outer(&self->mfull, c, self->winv[i]);
+    }
+    if (hf_chol3_factor(&self->mfull, MP_CHOL_TOL, &l) == HF_OK) {
+        hf_chol3_inverse(&l, &minv);
+        self->rank = HF_DOF;
+    } else {
+        self->rank = hf_sym3_pinv(&self->mfull, MP_EIG_TOL, &minv);
+    }
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        const uint32_t i = self->T.col_thr[j];
+        hf_real_t c[HF_DOF];
+        tcol(self, j, c);
+        for (uint32_t r = 0; r < HF_DOF; ++r) {
+            hf_real_t s = HF_R(0.0);
+            for (uint32_t k = 0; k < HF_DOF; ++k) {
+                s += c[k] * minv.m[k][r];
+            }
+            self->pinv[j][r] = ((self->ready >> i) & 1U) != 0U ? self->winv[i] * s : HF_R(0.0);
+        }
+    }
+    self->valid = true;
+    self->err.refactor++;
+}
+
+static void ensure_factors(hf_minpower_t *self, hf_mask_t ready)
+{
+    if (!self->valid || (ready & self->all_mask) != self->ready) {
+        refactor(self, ready);
+    }
+}
+
+static void to_norm(const hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_real_t tn[HF_DOF])
+{
+    tn[0] = tau[0] / self->f_ref;
+    tn[1] = tau[1] / self->f_ref;
+    tn[2] = tau[2] / (self->f_ref * self->l_ref);
+}
+
+static hf_real_t inf_norm3(const hf_real_t v[HF_DOF])
+{
+    return hf_max(hf_max(hf_fabs(v[0]), hf_fabs(v[1])), hf_fabs(v[2]));
+}
+
+static bool tau_finite(const hf_real_t tau[HF_DOF])
+{
+    return hf_isfinite(tau[0]) && hf_isfinite(tau[1]) && hf_isfinite(tau[2]);
+}
+
+/* ---- one allocation pass ---------------------------------------------------------------- */
+
+/* Collect the free columns of the current modes and the effect of the fixed thrusters. */
+static uint32_t build_cols(hf_minpower_t *self, hf_real_t tau_fix[HF_DOF])
+{
+    uint32_t k = 0;
+    tau_fix[0] = tau_fix[1] = tau_fix[2] = HF_R(0.0);
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        const uint32_t j0 = self->T.thr_col[i];
+        hf_real_t c[HF_DOF];
+        switch (self->mode[i]) {
+        case MODE_AXIAL:
+            tcol(self, j0, self->cols[k].c);
+            self->cols[k].winv = self->winv[i];
+            self->cols[k].thr = (uint8_t)i;
+            self->cols[k].slot = 0U;
+            ++k;
+            break;
+        case MODE_AZ:
+            for (uint32_t s = 0; s < 2U; ++s) {
+                tcol(self, j0 + s, self->cols[k].c);
+                self->cols[k].winv = self->winv[i];
+                self->cols[k].thr = (uint8_t)i;
+                self->cols[k].slot = (uint8_t)s;
+                ++k;
+            }
+            break;
+        case MODE_DIR:
+        case MODE_ASTERN:
+            angle_col(self, i, self->ang[i], self->cols[k].c);
+            self->cols[k].winv = self->winv[i];
+            self->cols[k].thr = (uint8_t)i;
+            self->cols[k].slot = 0U;
+            ++k;
+            break;
+        case MODE_FIXED:
+            if (self->T.thr_ncol[i] == 1U) {
+                tcol(self, j0, c);
+                for (uint32_t r = 0; r < HF_DOF; ++r) {
+                    tau_fix[r] += c[r] * self->fix[i][0];
+                }
+            } else {
+                hf_real_t c2[HF_DOF];
+                tcol(self, j0, c);
+                tcol(self, j0 + 1U, c2);
+                for (uint32_t r = 0; r < HF_DOF; ++r) {
+                    tau_fix[r] += c[r] * self->fix[i][0] + c2[r] * self->fix[i][1];
+                }
+            }
+            break;
+        default:
+            break;
+        }
+    }
+    return k;
+}
+
+/* Minimum-power solution over the free columns for rhs (seed eq. 23 on the reduced problem):
+ * y = (C W^-1 C^T)^-1 rhs, value_j = w_j^-1 c_j . y. Falls back to the pseudo-inverse when the
+ * free columns lost rank (least squares, flagged by the residual check of the pass). */
+static void solve_free(hf_minpower_t *self, uint32_t k, const hf_real_t rhs[HF_DOF])
+{
+    hf_mat3_t m = {{{HF_R(0.0), HF_R(0.0), HF_R(0.0)},
+                    {HF_R(0.0), HF_R(0.0), HF_R(0.0)},
+                    {HF_R(0.0), HF_R(0.0), HF_R(0.0)}}};
+    hf_mat3_t l;
+    hf_real_t y[HF_DOF];
+    for (uint32_t q = 0; q < k; ++q) {
+        add_outer(&m, self->cols[q].c, self->cols[q].winv);
+    }
+    if (hf_chol3_factor(&m, MP_CHOL_TOL, &l) == HF_OK) {
+        hf_chol3_solve(&l, rhs, y);
+    } else {
+        hf_mat3_t p;
+        (void)hf_sym3_pinv(&m, MP_EIG_TOL, &p);
+        hf_mat3_vec(&p, rhs, y);
+    }
+    for (uint32_t q = 0; q < k; ++q) {
+        const hf_mp_col_t *cq = &self->cols[q];
+        const hf_real_t v = cq->winv * (cq->c[0] * y[0] + cq->c[1] * y[1] + cq->c[2] * y[2]);
+        self->val[cq->thr][cq->slot] = v;
+    }
+}
+
+/* Body force (normalised) of thruster i in the current solution / fixed value. */
+static void body_force(const hf_minpower_t *self, uint32_t i, hf_real_t *fx, hf_real_t *fy)
+{
+    *fx = HF_R(0.0);
+    *fy = HF_R(0.0);
+    switch (self->mode[i]) {
+    case MODE_AXIAL:
+        *fx = self->val[i][0];
+        break;
+    case MODE_AZ:
+        *fx = self->val[i][0];
+        *fy = self->val[i][1];
+        break;
+    case MODE_DIR:
+    case MODE_ASTERN:
+        *fx = self->val[i][0] * hf_cos(self->ang[i]);
+        *fy = self->val[i][0] * hf_sin(self->ang[i]);
+        break;
+    case MODE_FIXED:
+        *fx = self->fix[i][0];
+        *fy = self->fix[i][1];
+        break;
+    default:
+        break;
+    }
+}
+
+/* Normalised f^T W f of the current pass state (axial thrusters: fx is the axial value). */
+static hf_real_t pass_cost(const hf_minpower_t *self)
+{
+    hf_real_t cost = HF_R(0.0);
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (self->mode[i] == MODE_OFF) {
+            continue;
+        }
+        hf_real_t fx;
+        hf_real_t fy;
+        body_force(self, i, &fx, &fy);
+        cost += (fx * fx + fy * fy) / self->winv[i];
+    }
+    return cost;
+}
+
+/* Solve the current modes from scratch (used to compare rudder candidates). */
+static hf_real_t solve_modes(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF])
+{
+    hf_real_t tau_fix[HF_DOF];
+    const uint32_t k = build_cols(self, tau_fix);
+    if (k > 0U) {
+        const hf_real_t rhs[HF_DOF] = {tau_n[0] - tau_fix[0], tau_n[1] - tau_fix[1],
+                                       tau_n[2] - tau_fix[2]};
+        solve_free(self, k, rhs);
+    }
+    return pass_cost(self);
+}
+
+/* Rudder procedure (seed section 4): the first main propeller whose virtual azimuth leaves its
+ * rudder cone changes mode. Returns true when a mode changed (the caller re-solves). */
+static bool rudder_step(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], uint32_t *flags)
+{
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (self->mode[i] != MODE_AZ || self->type[i] != (uint8_t)HF_THR_MAIN_RUDDER) {
+            continue;
+        }
+        const hf_real_t fx = self->val[i][0];
+        const hf_real_t fy = self->val[i][1];
+        const hf_real_t mag = hf_sqrt(fx * fx + fy * fy);
+        if (mag <= MP_TINY) {
+            continue;
+        }
+        const hf_real_t cd = hf_cos(self->dir[i]);
+        const hf_real_t sd = hf_sin(self->dir[i]);
+        const hf_real_t u = fx * cd + fy * sd;  /* along the shaft */
+        const hf_real_t w = -fx * sd + fy * cd; /* across */
+        const hf_real_t rel = hf_atan2(w, u);
+        if (u >= HF_R(0.0) && rel >= self->amin[i] && rel <= self->amax[i]) {
+            continue;
+        }
+        /* Nearest rudder limit (the cone lies within +-90 deg of the shaft). */
+        const hf_real_t lim = rel > HF_R(0.0) ? self->amax[i] : self->amin[i];
+        const hf_real_t a_lim = self->dir[i] + lim;
+        if (u < HF_R(0.0)) {
+            /* Astern half-plane. Astern thrust goes along the shaft only (-x): behind a
+             * reversing propeller the rudder gives no useful side force. The FREE variant
+             * also tries the clamped forward direction and keeps the cheaper one. */
+            self->mode[i] = MODE_ASTERN;
+            self->ang[i] = self->dir[i];
+            if (self->cfg.rudder_mode == HF_MP_RUDDER_FREE) {
+                const hf_real_t cost_astern = solve_modes(self, tau_n);
+                self->mode[i] = MODE_DIR;
+                self->ang[i] = a_lim;
+                const hf_real_t cost_dir = solve_modes(self, tau_n);
+                if (!(cost_dir < cost_astern)) {
+                    self->mode[i] = MODE_ASTERN;
+                    self->ang[i] = self->dir[i];
+                } else {
+                    *flags |= HF_MP_FLAG_RUDDER_LIMIT;
+                }
+            }
+            return true;
+        }
+        *flags |= HF_MP_FLAG_RUDDER_LIMIT;
+        if (self->cfg.rudder_mode == HF_MP_RUDDER_SEED) {
+            /* Seed: set the angle to the closest limit, compute the virtual thruster's force
+             * components there with the SAME magnitude (capped at the rating), remove them from
+             * the problem and re-solve the reduced problem for the other thrusters. */
+            const hf_real_t cap = hf_sqrt(self->winv[i]); /* max_fwd / f_ref */
+            const hf_real_t fm = hf_min(mag, cap);
+            self->mode[i] = MODE_FIXED;
+            self->fix[i][0] = fm * hf_cos(a_lim);
+            self->fix[i][1] = fm * hf_sin(a_lim);
+        } else {
+            /* Better variant: the direction is fixed, the magnitude stays a free variable. */
+            self->mode[i] = MODE_DIR;
+            self->ang[i] = a_lim;
+        }
+        return true;
+    }
+    return false;
+}
+
+/* Saturation: fix the worst violator at its limit. Returns true when one was fixed. */
+static bool saturation_step(hf_minpower_t *self)
+{
+    int32_t worst = -1;
+    hf_real_t worst_r = HF_R(1.0) + MP_SAT_TOL;
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        const uint8_t md = self->mode[i];
+        if (md == MODE_OFF || md == MODE_FIXED) {
+            continue;
+        }
+        const hf_real_t hi = hf_sqrt(self->winv[i]); /* max_fwd / f_ref */
+        const hf_real_t lo = (md == MODE_DIR) ? HF_R(0.0) : self->max_rev[i] / self->f_ref;
+        hf_real_t r;
+        if (md == MODE_AZ) {
+            const hf_real_t fx = self->val[i][0];
+            const hf_real_t fy = self->val[i][1];
+            r = hf_sqrt(fx * fx + fy * fy) / hi;
+        } else {
+            const hf_real_t v = self->val[i][0];
+            if (v >= HF_R(0.0)) {
+                r = v / hi;
+            } else if (lo > HF_R(0.0)) {
+                r = -v / lo;
+            } else {
+                r = HF_R(1.0) + MP_SAT_TOL + (-v / hi) + HF_R(1.0); /* no reverse at all */
+            }
+        }
+        if (r > worst_r) {
+            worst_r = r;
+            worst = (int32_t)i;
+        }
+    }
+    if (worst < 0) {
+        return false;
+    }
+    const uint32_t i = (uint32_t)worst;
+    const hf_real_t hi = hf_sqrt(self->winv[i]);
+    switch (self->mode[i]) {
+    case MODE_AXIAL: {
+        const hf_real_t lo = -self->max_rev[i] / self->f_ref;
+        self->fix[i][0] = hf_clamp(self->val[i][0], lo, hi);
+        self->fix[i][1] = HF_R(0.0);
+        break;
+    }
+    case MODE_AZ: {
+        /* Keep the direction, scale the magnitude to the rating (redistributed inverse). */
+        const hf_real_t s = HF_R(1.0) / worst_r; /* worst_r = |f| / max_fwd */
+        self->fix[i][0] = self->val[i][0] * s;
+        self->fix[i][1] = self->val[i][1] * s;
+        break;
+    }
+    case MODE_DIR:
+    case MODE_ASTERN: {
+        const hf_real_t lo =
+            (self->mode[i] == MODE_DIR) ? HF_R(0.0) : -self->max_rev[i] / self->f_ref;
+        const hf_real_t v = hf_clamp(self->val[i][0], lo, hi);
+        self->fix[i][0] = v * hf_cos(self->ang[i]);
+        self->fix[i][1] = v * hf_sin(self->ang[i]);
+        break;
+    }
+    default:
+        break;
+    }
+    self->mode[i] = MODE_FIXED;
+    return true;
+}
+
+/* Final guard: clamp every generalised thrust (SI) into its thruster's feasible set. The pass
+ * normally satisfies the limits already; this only removes rounding excess and, if the
+ * iteration bound was ever hit, a violation. */
+static void enforce_limits(const hf_minpower_t *self, hf_real_t f[HF_MAX_GEN])
+{
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        const uint32_t nc = self->T.thr_ncol[i];
+        const uint32_t j = self->T.thr_col[i];
+        if (nc == 0U) {
+            continue;
+        }
+        if (((self->ready >> i) & 1U) == 0U) {
+            f[j] = HF_R(0.0);
+            if (nc == 2U) {
+                f[j + 1U] = HF_R(0.0);
+            }
+            continue;
+        }
+        if (nc == 1U) {
+            f[j] = hf_clamp(f[j], -self->max_rev[i], self->max_fwd[i]);
+            continue;
+        }
+        hf_real_t fx = f[j];
+        hf_real_t fy = f[j + 1U];
+        if (!hf_isfinite(fx) || !hf_isfinite(fy)) {
+            fx = HF_R(0.0);
+            fy = HF_R(0.0);
+        }
+        if (self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER) {
+            const hf_real_t cd = hf_cos(self->dir[i]);
+            const hf_real_t sd = hf_sin(self->dir[i]);
+            hf_real_t u = fx * cd + fy * sd;
+            hf_real_t w = -fx * sd + fy * cd;
+            if (u < HF_R(0.0)) {
+                u = hf_max(u, -self->max_rev[i]);
+                w = HF_R(0.0);
+            } else {
+                const hf_real_t rel = hf_atan2(w, u);
+                if (rel > self->amax[i] || rel < self->amin[i]) {
+                    const hf_real_t mag = hf_sqrt(u * u + w * w);
+                    const hf_real_t a = hf_clamp(rel, self->amin[i], self->amax[i]);
+                    u = mag * hf_cos(a);
+                    w = mag * hf_sin(a);
+                }
+            }
+            fx = u * cd - w * sd;
+            fy = u * sd + w * cd;
+        }
+        const hf_real_t mag = hf_sqrt(fx * fx + fy * fy);
+        if (mag > self->max_fwd[i]) {
+            const hf_real_t s = self->max_fwd[i] / mag;
+            fx *= s;
+            fy *= s;
+        }
+        f[j] = fx;
+        f[j + 1U] = fy;
+    }
+}
+
+/* T f (SI). */
+static void apply_T(const hf_minpower_t *self, const hf_real_t f[HF_MAX_GEN], hf_real_t tau[HF_DOF])
+{
+    for (uint32_t r = 0; r < HF_DOF; ++r) {
+        hf_real_t s = HF_R(0.0);
+        for (uint32_t j = 0; j < self->T.m; ++j) {
+            s += self->T.t[r][j] * f[j];
+        }
+        tau[r] = s;
+    }
+}
+
+/* One allocation pass for the normalised demand tau_n: closed form, then the rudder procedure
+ * and the saturation loop (fix the worst violator at its limit, re-solve the rest). Writes the
+ * SI result to pass_f. Returns true when T f = tau_n within MP_FEAS_TOL. */
+static bool run_pass(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], uint32_t *flags,
+                     uint32_t *iters)
+{
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        self->fix[i][0] = self->fix[i][1] = HF_R(0.0);
+        self->val[i][0] = self->val[i][1] = HF_R(0.0);
+        self->ang[i] = self->dir[i];
+        if (((self->ready >> i) & 1U) == 0U || self->T.thr_ncol[i] == 0U) {
+            self->mode[i] = MODE_OFF;
+        } else {
+            self->mode[i] = self->T.thr_ncol[i] == 1U ? MODE_AXIAL : MODE_AZ;
+        }
+    }
+    for (uint32_t it = 0; it < HF_MP_MAX_ITER; ++it) {
+        ++*iters;
+        if (it == 0U) {
+            /* Nothing is active yet: the precomputed closed form, 3 m multiply-adds. */
+            for (uint32_t j = 0; j < self->T.m; ++j) {
+                const uint32_t i = self->T.col_thr[j];
+                const uint32_t s = j - self->T.thr_col[i];
+                self->val[i][s] = self->pinv[j][0] * tau_n[0] + self->pinv[j][1] * tau_n[1] +
+                                  self->pinv[j][2] * tau_n[2];
+            }
+        } else {
+            hf_real_t tau_fix[HF_DOF];
+            const uint32_t k = build_cols(self, tau_fix);
+            if (k == 0U) {
+                break; /* everything fixed: the residual check below decides */
+            }
+            const hf_real_t rhs[HF_DOF] = {tau_n[0] - tau_fix[0], tau_n[1] - tau_fix[1],
+                                           tau_n[2] - tau_fix[2]};
+            solve_free(self, k, rhs);
+        }
+        if (rudder_step(self, tau_n, flags)) {
+            continue;
+        }
+        if (saturation_step(self)) {
+            *flags |= HF_MP_FLAG_SATURATED;
+            continue;
+        }
+        break;
+    }
+    /* Compose the SI generalised thrusts. */
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        self->pass_f[j] = HF_R(0.0);
+    }
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (self->mode[i] == MODE_OFF) {
+            continue;
+        }
+        hf_real_t fx;
+        hf_real_t fy;
+        body_force(self, i, &fx, &fy);
+        const uint32_t j = self->T.thr_col[i];
+        self->pass_f[j] = fx * self->f_ref;
+        if (self->T.thr_ncol[i] == 2U) {
+            self->pass_f[j + 1U] = fy * self->f_ref;
+        }
+    }
+    enforce_limits(self, self->pass_f);
+    hf_real_t ach[HF_DOF];
+    hf_real_t ach_n[HF_DOF];
+    apply_T(self, self->pass_f, ach);
+    to_norm(self, ach, ach_n);
+    const hf_real_t res[HF_DOF] = {ach_n[0] - tau_n[0], ach_n[1] - tau_n[1], ach_n[2] - tau_n[2]};
+    return inf_norm3(res) <= MP_FEAS_TOL * hf_max(HF_R(1.0), inf_norm3(tau_n));
+}
+
+/* Under-actuation (rank < 3): the part of tau the ready thrusters can produce, chosen by the
+ * axis priority (lexicographic): the kept-first axis is met exactly when the range allows it,
+ * the next one as far as it is still free, and the yielding axis takes what remains. */
+static void priority_projection(const hf_minpower_t *self, const hf_real_t tn[HF_DOF],
+                                hf_real_t out[HF_DOF])
+{
+    hf_real_t w[HF_DOF];
+    hf_mat3_t v;
+    const uint8_t *p = self->cfg.priority;
+    out[0] = out[1] = out[2] = HF_R(0.0);
+    if (self->rank == 0U) {
+        return;
+    }
+    hf_sym3_eig(&self->mfull, w, &v);
+    if (self->rank == 1U) {
+        /* Range = span(b), b the leading eigenvector: meet the first axis b touches. */
+        for (uint32_t k = 0; k < HF_DOF; ++k) {
+            const uint32_t a = p[k];
+            if (hf_fabs(v.m[a][0]) > MP_NORMAL_TOL) {
+                const hf_real_t z = tn[a] / v.m[a][0];
+                for (uint32_t r = 0; r < HF_DOF; ++r) {
+                    out[r] = v.m[r][0] * z;
+                }
+                return;
+            }
+        }
+        return;
+    }
+    /* rank 2: the range is the plane n . tau = 0, n the eigenvector of the zero eigenvalue.
+     * Solve n . out = 0 for the lowest-priority axis n involves; keep the others. */
+    const hf_real_t n[HF_DOF] = {v.m[0][2], v.m[1][2], v.m[2][2]};
+    for (uint32_t r = 0; r < HF_DOF; ++r) {
+        out[r] = tn[r];
+    }
+    for (uint32_t k = HF_DOF; k-- > 0U;) {
+        const uint32_t a = p[k];
+        if (hf_fabs(n[a]) > MP_NORMAL_TOL) {
+            hf_real_t s = HF_R(0.0);
+            for (uint32_t r = 0; r < HF_DOF; ++r) {
+                if (r != a) {
+                    s += n[r] * tn[r];
+                }
+            }
+            out[a] = -s / n[a];
+            return;
+        }
+    }
+}
+
+static void copy_f(hf_real_t dst[HF_MAX_GEN], const hf_real_t src[HF_MAX_GEN], uint32_t m)
+{
+    for (uint32_t j = 0; j < m; ++j) {
+        dst[j] = src[j];
+    }
+}
+
+static void zero_out(const hf_minpower_t *self, hf_minpower_output_t *out)
+{
+    out->m = self->T.m;
+    for (uint32_t j = 0; j < HF_MAX_GEN; ++j) {
+        out->f[j] = HF_R(0.0);
+    }
+    out->tau_achieved[0] = out->tau_achieved[1] = out->tau_achieved[2] = HF_R(0.0);
+    out->cost = HF_R(0.0);
+}
+
+hf_real_t hf_minpower_cost(const hf_minpower_t *self, const hf_real_t f[HF_MAX_GEN])
+{
+    hf_real_t cost = HF_R(0.0);
+    if (self == NULL || f == NULL) {
+        return cost;
+    }
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        const hf_real_t q = f[j] / self->max_fwd[self->T.col_thr[j]];
+        cost += q * q;
+    }
+    return cost;
+}
+
+void hf_minpower_solve_eq(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
+                          hf_minpower_output_t *out)
+{
+    if (self == NULL || out == NULL) {
+        return;
+    }
+    zero_out(self, out);
+    out->flags = 0;
+    out->iterations = 0;
+    out->passes = 0;
+    if (tau == NULL || !tau_finite(tau)) {
+        out->flags = HF_MP_FLAG_BAD_INPUT;
+        return;
+    }
+    ensure_factors(self, ready_mask);
+    hf_real_t tn[HF_DOF];
+    to_norm(self, tau, tn);
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        out->f[j] = self->f_ref * (self->pinv[j][0] * tn[0] + self->pinv[j][1] * tn[1] +
+                                   self->pinv[j][2] * tn[2]);
+    }
+    if (self->rank < HF_DOF) {
+        out->flags |= HF_MP_FLAG_UNDERACTUATED;
+    }
+    out->iterations = 1;
+    out->passes = 1;
+    apply_T(self, out->f, out->tau_achieved);
+    out->cost = hf_minpower_cost(self, out->f);
+}
+
+void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
+                      hf_minpower_output_t *out)
+{
+    if (self == NULL || out == NULL) {
+        return;
+    }
+    self->err.steps++;
+    zero_out(self, out);
+    out->flags = 0;
+    out->iterations = 0;
+    out->passes = 0;
+    if (tau == NULL || !tau_finite(tau)) {
+        out->flags = HF_MP_FLAG_BAD_INPUT;
+        self->err.bad_input++;
+        return;
+    }
+    ensure_factors(self, ready_mask);
+    hf_real_t tn[HF_DOF];
+    to_norm(self, tau, tn);
+    if (self->ready == 0U || self->rank == 0U) {
+        out->flags = HF_MP_FLAG_NO_THRUSTER;
+        if (inf_norm3(tn) > HF_R(0.0)) {
+            out->flags |= HF_MP_FLAG_INFEASIBLE;
+            self->err.infeasible++;
+        }
+        return;
+    }
+    hf_real_t target[HF_DOF] = {tn[0], tn[1], tn[2]};
+    uint32_t flags = 0;
+    if (self->rank < HF_DOF) {
+        priority_projection(self, tn, target);
+        flags |= HF_MP_FLAG_UNDERACTUATED;
+        self->err.underactuated++;
+        const hf_real_t d[HF_DOF] = {target[0] - tn[0], target[1] - tn[1], target[2] - tn[2]};
+        if (inf_norm3(d) > MP_FEAS_TOL * hf_max(HF_R(1.0), inf_norm3(tn))) {
+            flags |= HF_MP_FLAG_INFEASIBLE; /* the part outside the range is given up */
+        }
+    }
+    uint32_t pflags = 0;
+    out->passes = 1;
+    bool ok = run_pass(self, target, &pflags, &out->iterations);
+    uint32_t best_flags = pflags;
+    copy_f(self->best_f, self->pass_f, self->T.m);
+    if (!ok) {
+        /* Infeasible: the axes yield in reverse priority order. Find the first axis (from the
+         * lowest priority) whose removal makes the rest feasible, then bisect on its scale.
+         * Under-actuated: the projected demand is scaled as a whole (it must stay in range). */
+        hf_real_t t[HF_DOF] = {target[0], target[1], target[2]};
+        bool done = false;
+        const uint32_t n_axes = self->rank < HF_DOF ? 1U : HF_DOF;
+        for (uint32_t kk = n_axes; kk-- > 0U && !done;) {
+            const uint32_t a = self->cfg.priority[kk];
+            hf_real_t base[HF_DOF] = {t[0], t[1], t[2]};
+            hf_real_t scale_of[HF_DOF] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
+            if (n_axes == 1U) {
+                scale_of[0] = scale_of[1] = scale_of[2] = HF_R(1.0);
+                base[0] = base[1] = base[2] = HF_R(0.0);
+            } else {
+                scale_of[a] = HF_R(1.0);
+                base[a] = HF_R(0.0);
+            }
+            pflags = 0;
+            out->passes++;
+            if (!run_pass(self, base, &pflags, &out->iterations)) {
+                t[a] = HF_R(0.0); /* even without this axis: yield it entirely, go on */
+                continue;
+            }
+            copy_f(self->best_f, self->pass_f, self->T.m);
+            best_flags = pflags;
+            hf_real_t lo = HF_R(0.0);
+            hf_real_t hi = HF_R(1.0);
+            for (uint32_t b = 0; b < HF_MP_BISECT; ++b) {
+                const hf_real_t mid = HF_R(0.5) * (lo + hi);
+                hf_real_t tm[HF_DOF];
+                for (uint32_t r = 0; r < HF_DOF; ++r) {
+                    tm[r] = base[r] + scale_of[r] * mid * t[r];
+                }
+                pflags = 0;
+                out->passes++;
+                if (run_pass(self, tm, &pflags, &out->iterations)) {
+                    lo = mid;
+                    copy_f(self->best_f, self->pass_f, self->T.m);
+                    best_flags = pflags;
+                } else {
+                    hi = mid;
+                }
+            }
+            done = true;
+        }
+        flags |= HF_MP_FLAG_INFEASIBLE;
+    }
+    if ((flags & HF_MP_FLAG_INFEASIBLE) != 0U) {
+        self->err.infeasible++;
+    }
+    flags |= best_flags;
+    copy_f(out->f, self->best_f, self->T.m);
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER && ((self->ready >> i) & 1U) != 0U) {
+            const uint32_t j = self->T.thr_col[i];
+            const hf_real_t u =
+                out->f[j] * hf_cos(self->dir[i]) + out->f[j + 1U] * hf_sin(self->dir[i]);
+            if (u < HF_R(0.0)) {
+                flags |= HF_MP_FLAG_ASTERN;
+            }
+        }
+    }
+    if ((flags & HF_MP_FLAG_SATURATED) != 0U) {
+        self->err.saturated++;
+    }
+    if ((flags & HF_MP_FLAG_RUDDER_LIMIT) != 0U) {
+        self->err.rudder_limited++;
+    }
+    out->flags = flags;
+    apply_T(self, out->f, out->tau_achieved);
+    out->cost = hf_minpower_cost(self, out->f);
+}
