@@ -61,6 +61,17 @@ hf_status_t hf_walsh_matrix(uint32_t log2n, int8_t w[HF_WALSH_MAX_N][HF_WALSH_MA
 /* v <- H_n v: n log2 n additions/subtractions, no multiplies. */
 static void fwht_real(hf_real_t *v, uint32_t n)
 {
+    if (n == 4U) { /* unrolled: the common ROV case */
+        const hf_real_t a = v[0] + v[1];
+        const hf_real_t b = v[0] - v[1];
+        const hf_real_t c = v[2] + v[3];
+        const hf_real_t e = v[2] - v[3];
+        v[0] = a + c;
+        v[1] = b + e;
+        v[2] = a - c;
+        v[3] = b - e;
+        return;
+    }
     for (uint32_t len = 1U; len < n; len <<= 1) {
         for (uint32_t i = 0; i < n; i += len << 1) {
             for (uint32_t j = i; j < i + len; ++j) {
@@ -77,6 +88,17 @@ static void fwht_real(hf_real_t *v, uint32_t n)
  * signed partial sum of the inputs, so no addition can overflow. */
 static void fwht_i32(int32_t *v, uint32_t n)
 {
+    if (n == 4U) { /* unrolled: the common ROV case */
+        const int32_t a = v[0] + v[1];
+        const int32_t b = v[0] - v[1];
+        const int32_t c = v[2] + v[3];
+        const int32_t e = v[2] - v[3];
+        v[0] = a + c;
+        v[1] = b + e;
+        v[2] = a - c;
+        v[3] = b - e;
+        return;
+    }
     for (uint32_t len = 1U; len < n; len <<= 1) {
         for (uint32_t i = 0; i < n; i += len << 1) {
             for (uint32_t j = i; j < i + len; ++j) {
@@ -584,29 +606,15 @@ hf_status_t hf_walsh_set_failed(hf_walsh_t *self, hf_mask_t failed)
 
 /* ---- real-valued allocation --------------------------------------------------------------- */
 
-void hf_walsh_alloc_nominal(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
+/* General n: f = H v, v[had_j] = tau_j / (n q_j), zero elsewhere (eq. 13). Kept out of line
+ * so that the n = 4 path below does not pay for its register saves. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static void
+alloc_nominal_general(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
 {
     const uint32_t n = self->n;
-    if (n == 4U) {
-        /* Straight-line eq. 13 for n = 4 (the ROV X layout): v_h = tau[j(h)] / (n q_j) with 0
-         * at the null position, then H_4 v in 8 additions. */
-        const uint8_t *ix = self->perm_idx;
-        const hf_real_t *ps = self->perm_s;
-        const hf_real_t v0 = tau[ix[0]] * ps[0];
-        const hf_real_t v1 = tau[ix[1]] * ps[1];
-        const hf_real_t v2 = tau[ix[2]] * ps[2];
-        const hf_real_t v3 = tau[ix[3]] * ps[3];
-        const hf_real_t a = v0 + v1;
-        const hf_real_t b = v0 - v1;
-        const hf_real_t c = v2 + v3;
-        const hf_real_t e = v2 - v3;
-        f[0] = a + c;
-        f[1] = b + e;
-        f[2] = a - c;
-        f[3] = b - e;
-        return;
-    }
-    /* General n: f = H v, v[had_j] = tau_j / (n q_j), zero elsewhere (eq. 13). */
     for (uint32_t i = 0; i < n; ++i) {
         f[i] = HF_R(0.0);
     }
@@ -614,6 +622,30 @@ void hf_walsh_alloc_nominal(const hf_walsh_t *self, const hf_real_t *tau, hf_rea
         f[self->had[j]] = tau[j] * self->s[j];
     }
     fwht_real(f, n);
+}
+
+void hf_walsh_alloc_nominal(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
+{
+    if (self->n != 4U) {
+        alloc_nominal_general(self, tau, f);
+        return;
+    }
+    /* Straight-line eq. 13 for n = 4 (the ROV X layout): v_h = tau[j(h)] / (n q_j) with 0 at
+     * the null position (perm_s = 0), then H_4 v in 8 additions: 4 multiplies in all. */
+    const uint8_t *ix = self->perm_idx;
+    const hf_real_t *ps = self->perm_s;
+    const hf_real_t v0 = tau[ix[0]] * ps[0];
+    const hf_real_t v1 = tau[ix[1]] * ps[1];
+    const hf_real_t v2 = tau[ix[2]] * ps[2];
+    const hf_real_t v3 = tau[ix[3]] * ps[3];
+    const hf_real_t a = v0 + v1;
+    const hf_real_t b = v0 - v1;
+    const hf_real_t c = v2 + v3;
+    const hf_real_t e = v2 - v3;
+    f[0] = a + c;
+    f[1] = b + e;
+    f[2] = a - c;
+    f[3] = b - e;
 }
 
 void hf_walsh_alloc(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
