@@ -25,6 +25,10 @@ extern "C" {
 /// `hf-core describe --vessel FILE [--json]`: T, W, limits, thrusters, power groups.
 int hf_core_cmd_describe(int argc, char **argv);
 
+/// `hf-core alloc --vessel FILE --tau X,Y,N [--failed ID,..] [--failed-group G,..]
+/// [--method walsh|minpower] [--json]`: one allocation.
+int hf_core_cmd_alloc(int argc, char **argv);
+
 /// Print "hf-core <cmd>: <message>" and a hint to stderr; returns HF_CORE_EXIT_USAGE.
 int hf_core_usage_error(const char *cmd, const char *fmt, ...)
 #if defined(__GNUC__)

@@ -15,6 +15,7 @@ typedef struct {
 
 static const hf_core_command_t k_commands[] = {
     {"describe", hf_core_cmd_describe, "configuration matrix T, weights W, limits, power groups"},
+    {"alloc", hf_core_cmd_alloc, "allocate a force demand tau = X,Y,N over the thrusters"},
 };
 
 static void usage(FILE *f)

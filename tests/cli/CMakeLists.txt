@@ -1,0 +1,24 @@
+# hf-core CLI tests: tests/cli/test_cli.py runs hf-core with good and bad arguments and files and
+# checks the JSON against tomllib + numpy references. One CTest test per case.
+find_program(HF_PYTHON python3 PATHS /var/cache/holdfast/venv/bin NO_DEFAULT_PATH)
+if(TARGET hf-core AND HF_PYTHON)
+  set(hf_cli_emu "")
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " hf_cli_emu)
+  endif()
+  set(hf_cli_float "")
+  if(NOT HF_REAL_DOUBLE)
+    set(hf_cli_float "--float")
+  endif()
+  set(HF_CLI_CASES help usage_errors bad_files describe_matches_reference)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/firmware/app/hf_core_alloc.c)
+    list(APPEND HF_CLI_CASES alloc_walsh_rov alloc_minpower_tanker)
+  endif()
+  foreach(case ${HF_CLI_CASES})
+    add_test(NAME test_cli__${case}
+             COMMAND ${HF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py
+                     --exe $<TARGET_FILE:hf-core> --emulator "${hf_cli_emu}"
+                     --src ${PROJECT_SOURCE_DIR} ${hf_cli_float} ${case})
+    set_tests_properties(test_cli__${case} PROPERTIES TIMEOUT 300)
+  endforeach()
+endif()

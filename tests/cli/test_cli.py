@@ -1,0 +1,315 @@
+#!/usr/bin/env python3
+"""hf-core command-line tests (registered in tests/cli/CMakeLists.txt, one CTest test per case).
+
+    test_cli.py --exe PATH/hf-core [--emulator "qemu-aarch64-static -L /"] --src REPO CASE
+
+References are independent of the C code: the vessel files are read with Python's tomllib and
+T, W, the minimum-norm / minimum-power closed forms are computed with numpy.
+"""
+import argparse
+import json
+import math
+import os
+import shlex
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+
+ARGS = None
+FLOAT = False  # float core build (tolerances)
+
+
+def run(*argv, expect_rc=None):
+    cmd = shlex.split(ARGS.emulator) + [ARGS.exe] + list(argv)
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    if expect_rc is not None and p.returncode != expect_rc:
+        raise AssertionError(f"{' '.join(argv)}: rc {p.returncode}, expected {expect_rc}\n"
+                             f"stdout: {p.stdout[:2000]}\nstderr: {p.stderr[:2000]}")
+    return p
+
+
+def vessel(name):
+    return os.path.join(ARGS.src, "config", "vessels", name + ".toml")
+
+
+def check(cond, msg):
+    if not cond:
+        raise AssertionError(msg)
+
+
+def ref_T(doc):
+    """T (3 x m), labels, thruster index per column, from the TOML file (seed layout rules)."""
+    cols, labels, thr = [], [], []
+    for i, t in enumerate(doc["thruster"]):
+        x, y, _ = t["position_m"]
+        if t["type"] in ("tunnel", "fixed"):
+            a = math.radians(t["direction_deg"])
+            cols.append([math.cos(a), math.sin(a), x * math.sin(a) - y * math.cos(a)])
+            labels.append(t["name"] + ":axial")
+            thr.append(i)
+        elif t["type"] in ("azimuth", "main_rudder"):
+            cols.append([1.0, 0.0, -y])
+            cols.append([0.0, 1.0, x])
+            labels += [t["name"] + ":fx", t["name"] + ":fy"]
+            thr += [i, i]
+    return np.array(cols).T, labels, thr
+
+
+def load_doc(name):
+    with open(vessel(name), "rb") as f:
+        return tomllib.load(f)
+
+
+def rel_close(a, b, rtol, atol_scale=None):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    scale = atol_scale if atol_scale is not None else max(1.0, float(np.max(np.abs(b))))
+    return np.all(np.abs(a - b) <= rtol * scale)
+
+
+# ---- cases ---------------------------------------------------------------------------------
+
+def case_help():
+    p = run("--help", expect_rc=0)
+    check("describe" in p.stdout and "alloc" in p.stdout, "--help lists the commands")
+    p = run(expect_rc=2)
+    check("usage" in p.stderr, "no command: usage on stderr")
+    p = run("frobnicate", expect_rc=2)
+    check("unknown command 'frobnicate'" in p.stderr, p.stderr)
+    for c in ("describe", "alloc"):
+        p = run(c, "--help", expect_rc=0)
+        check(p.stdout.startswith("usage: hf-core " + c), p.stdout)
+
+
+def case_usage_errors():
+    tk = vessel("shuttle_tanker")
+    bad = [
+        ["describe"],
+        ["describe", "--vessel"],
+        ["describe", "--vessel", tk, "--jsn"],
+        ["describe", "--vessel", tk, "--vessel", tk],
+        ["describe", "extra", "--vessel", tk],
+        ["alloc", "--vessel", tk],
+        ["alloc", "--tau", "1,2,3"],
+        ["alloc", "--vessel", tk, "--tau", "1,2"],
+        ["alloc", "--vessel", tk, "--tau", "1,2,3,4"],
+        ["alloc", "--vessel", tk, "--tau", "1,2,nan"],
+        ["alloc", "--vessel", tk, "--tau", "1,2,inf"],
+        ["alloc", "--vessel", tk, "--tau", "1e999,0,0"],
+        ["alloc", "--vessel", tk, "--tau", "a,b,c"],
+        ["alloc", "--vessel", tk, "--tau", "1,,3"],
+        ["alloc", "--vessel", tk, "--tau", ""],
+        ["alloc", "--vessel", tk, "--tau", "1,2,3", "--method", "lsq"],
+        ["alloc", "--vessel", tk, "--tau", "1,2,3", "--failed", "99"],
+        ["alloc", "--vessel", tk, "--tau", "1,2,3", "--failed", "1,x"],
+        ["alloc", "--vessel", tk, "--tau", "1,2,3", "--failed-group", "42"],
+        ["alloc", "--vessel", tk, "--tau", "1,2,3", "--failed-group"],
+        ["alloc", "--vessel", tk, "--tau", "1,2,3", "--fail", "1"],
+    ]
+    for argv in bad:
+        p = run(*argv, expect_rc=2)
+        check(p.stderr.startswith("hf-core "), f"{argv}: stderr names the tool: {p.stderr!r}")
+        check(p.stdout == "", f"{argv}: nothing on stdout")
+
+
+def case_bad_files():
+    p = run("describe", "--vessel", "/nonexistent/x.toml", expect_rc=1)
+    check("/nonexistent/x.toml: cannot open" in p.stderr, p.stderr)
+    p = run("describe", "--vessel", os.path.join(ARGS.src, "config"), expect_rc=1)
+    bad_dir = os.path.join(ARGS.src, "tests", "cli", "bad")
+    files = sorted(f for f in os.listdir(bad_dir) if f.endswith(".toml"))
+    check(len(files) >= 4, "bad fixtures present")
+    for f in files:
+        path = os.path.join(bad_dir, f)
+        with open(path) as fh:
+            expect = fh.readline().split("expect: ", 1)[1].strip()
+        for cmd in (["describe", "--vessel", path, "--json"],
+                    ["alloc", "--vessel", path, "--tau", "1,2,3", "--json"]):
+            p = run(*cmd, expect_rc=1)
+            check(p.stdout == "", f"{f}: nothing on stdout")
+            check(f"{path}:" in p.stderr and expect in p.stderr,
+                  f"{f}: stderr {p.stderr!r} lacks file:line and {expect!r}")
+
+
+def case_describe_matches_reference():
+    for name in ("shuttle_tanker", "rov_ukwial"):
+        doc = load_doc(name)
+        p = run("describe", "--vessel", vessel(name), "--json", expect_rc=0)
+        d = json.loads(p.stdout)
+        check(d["schema"] == "holdfast.describe/1", "schema tag")
+        check(d["vessel"]["name"] == doc["vessel"]["name"], "name")
+        check(d["vessel"]["allocation"] == doc["vessel"]["allocation"], "allocation")
+        T, labels, thr = ref_T(doc)
+        rtol = 1e-6 if FLOAT else 1e-12
+        M = np.array(d["T"]["matrix"])
+        check(M.shape == T.shape, f"{name}: T shape {M.shape} vs {T.shape}")
+        for r in range(3):
+            check(rel_close(M[r], T[r], rtol, max(1.0, np.max(np.abs(T[r])))),
+                  f"{name}: T row {r}: {M[r]} vs {T[r]}")
+        check([c["label"] for c in d["T"]["columns"]] == labels, f"{name}: labels")
+        check([c["thruster_index"] for c in d["T"]["columns"]] == thr, f"{name}: col->thr")
+        check(d["T"]["rank"] == 3, "rank 3")
+        fwd = np.array([doc["thruster"][i]["max_thrust_fwd_N"] for i in thr])
+        check(rel_close(d["W"]["diag"], 1.0 / fwd**2, 1e-6, float(np.max(1.0 / fwd**2))),
+              f"{name}: W = 1/fwd^2")
+        check(len(d["thrusters"]) == len(doc["thruster"]), "thruster count")
+        for t, tf in zip(d["thrusters"], doc["thruster"]):
+            for k in ("id", "name", "type", "power_group"):
+                check(t[k] == tf[k], f"{name}: thruster {tf['id']} {k}")
+            for k in ("max_thrust_fwd_N", "max_thrust_rev_N", "thrust_coeff_N_s2",
+                      "speed_rate_rpm_s", "time_const_s"):
+                check(abs(t[k] - tf[k]) <= 1e-6 * max(1.0, abs(tf[k])),
+                      f"{name}: thruster {tf['id']} {k}: {t[k]} vs {tf[k]}")
+            for k in ("angle_min_deg", "angle_max_deg", "angle_rate_deg_s"):
+                if k in tf:
+                    check(abs(t[k] - tf[k]) <= 1e-4, f"{name}: {k}")
+                else:
+                    check(t[k] is None, f"{name}: {k} null where it does not apply")
+        groups = {}
+        for tf in doc["thruster"]:
+            groups.setdefault(tf["power_group"], []).append(tf["id"])
+        got = {g["group"]: g["thruster_ids"] for g in d["power_groups"]}
+        check(got == groups, f"{name}: power groups {got} vs {groups}")
+        check([g["group"] for g in d["power_groups"]] == sorted(groups), "groups sorted")
+        # Stable output: byte-identical on a second run.
+        p2 = run("describe", "--vessel", vessel(name), "--json", expect_rc=0)
+        check(p2.stdout == p.stdout, "describe output is deterministic")
+        top = list(d.keys())
+        check(top == ["schema", "file", "vessel", "n_thrusters", "thrusters", "power_groups",
+                      "T", "W", "control", "guidance", "estimator", "depth"],
+              f"documented top-level key order: {top}")
+    p = run("describe", "--vessel", vessel("rov_ukwial"), expect_rc=0)
+    check("H1 fwd stbd:axial" in p.stdout, "text output lists the columns")
+
+
+def alloc_json(name, tau, *extra):
+    p = run("alloc", "--vessel", vessel(name), "--tau", ",".join(repr(float(t)) for t in tau),
+            "--json", *extra, expect_rc=0)
+    return json.loads(p.stdout)
+
+
+def check_limits(doc, d, name):
+    """Every thruster command finite and within its rating (tiny float slack)."""
+    slack = 1e-5 if FLOAT else 1e-9
+    for t, tf in zip(d["thrusters"], doc["thruster"]):
+        th = t["thrust_N"]
+        check(th is not None and math.isfinite(th), f"{name}: finite thrust {t}")
+        check(th <= tf["max_thrust_fwd_N"] * (1 + slack) + 1e-9, f"{name}: fwd limit {t}")
+        check(-th <= tf["max_thrust_rev_N"] * (1 + slack) + 1e-6 * tf["max_thrust_fwd_N"],
+              f"{name}: rev limit {t}")
+        check(all(v is not None for v in d["f_N"]), "finite f")
+        if "angle_min_deg" in tf and tf["type"] == "main_rudder":
+            check(tf["angle_min_deg"] - 1e-3 <= t["angle_deg"] <= tf["angle_max_deg"] + 1e-3,
+                  f"{name}: rudder angle {t}")
+
+
+def case_alloc_walsh_rov():
+    doc = load_doc("rov_ukwial")
+    T, _, _ = ref_T(doc)
+    rtol = 1e-5 if FLOAT else 1e-10
+    rng = np.random.default_rng(7)
+    for k in range(12):
+        tau = rng.uniform([-600, -600, -150], [600, 600, 150]) * (0.2 if k < 6 else 1.0)
+        d = alloc_json("rov_ukwial", tau, "--method", "walsh")
+        check(d["method"] == "walsh", "walsh used")
+        f = np.array(d["f_N"])
+        if d["status"] == "ok":
+            check(rel_close(f, np.linalg.pinv(T) @ tau, rtol, 750.0), f"f = pinv(T) tau: {f}")
+            check(rel_close(T @ f, tau, rtol, 750.0), "T f = tau")
+        check_limits(doc, d, "rov")
+        check(abs(d["cost"] - float(np.sum((f / 750.0) ** 2))) <= 1e-6 * max(1.0, d["cost"]),
+              "cost = f^T W f")
+    # One failed thruster: f3 = 0, tau kept, minimum norm over the other three.
+    tau = np.array([100.0, 50.0, 20.0])
+    d = alloc_json("rov_ukwial", tau, "--failed", "3")
+    f = np.array(d["f_N"])
+    check(d["failed_ids"] == [3] and d["thrusters"][2]["failed"], "failed id reported")
+    check(f[2] == 0.0 and d["thrusters"][2]["thrust_N"] == 0.0, "failed thruster at zero")
+    keep = [0, 1, 3]
+    check(rel_close(f[keep], np.linalg.solve(T[:, keep], tau), rtol, 750.0),
+          f"3 working thrusters: the unique solution {f}")
+    check(rel_close(T @ f, tau, rtol, 750.0), "tau kept with one failure")
+    check(d["status"] == "ok", d["status"])
+    # Two failures: under-actuated, said so.
+    d = alloc_json("rov_ukwial", tau, "--failed", "1,3")
+    check(d["status"] == "underactuated", f"two failures: {d['status']}")
+    check(d["f_N"][0] == 0.0 and d["f_N"][2] == 0.0, "failed at zero")
+    check_limits(doc, d, "rov")
+    # Power group of a vertical thruster: horizontal allocation unchanged.
+    d1 = alloc_json("rov_ukwial", tau)
+    d2 = alloc_json("rov_ukwial", tau, "--failed-group", "5")
+    check(d1["f_N"] == d2["f_N"], "vertical failure leaves horizontal f alone")
+    check(d1["method"] == "walsh", "file's method used by default")
+
+
+def case_alloc_minpower_tanker():
+    doc = load_doc("shuttle_tanker")
+    T, _, thr = ref_T(doc)
+    fwd = np.array([doc["thruster"][i]["max_thrust_fwd_N"] for i in thr])
+    Winv = np.diag(fwd**2)
+    rtol = 1e-4 if FLOAT else 1e-8
+    # Small demand, no constraint active: seed eq. 23 closed form.
+    tau = np.array([1e5, 2e5, 1e7])
+    d = alloc_json("shuttle_tanker", tau)
+    check(d["method"] == "minpower" and d["status"] == "ok", f"{d['method']} {d['status']}")
+    f = np.array(d["f_N"])
+    f_ref = Winv @ T.T @ np.linalg.solve(T @ Winv @ T.T, tau)
+    check(rel_close(f, f_ref, rtol, 1e6), f"minpower f = W^-1 T^T (T W^-1 T^T)^-1 tau\n{f}\n{f_ref}")
+    check(rel_close(T @ f, tau, rtol, 1e7), "T f = tau")
+    check(rel_close(d["tau_achieved"], T @ f, rtol, 1e7), "tau_achieved = T f")
+    check(abs(d["cost"] - float(np.sum((f / fwd) ** 2))) <= 1e-6 * max(1.0, d["cost"]), "cost")
+    # Worst single failure (power group 1 = No.1 + No.3): zero there, closed form on the rest.
+    d = alloc_json("shuttle_tanker", tau, "--failed-group", "1")
+    f = np.array(d["f_N"])
+    check(d["failed_ids"] == [1, 3] and d["failed_groups"] == [1], "group 1 = ids 1, 3")
+    failed_cols = [j for j, i in enumerate(thr) if i in (0, 2)]
+    check(all(f[j] == 0.0 for j in failed_cols), "failed columns zero")
+    keep = [j for j in range(len(thr)) if j not in failed_cols]
+    Tk = T[:, keep]
+    Wk = np.diag(fwd[keep] ** 2)
+    f_ref = Wk @ Tk.T @ np.linalg.solve(Tk @ Wk @ Tk.T, tau)
+    if d["status"] == "ok":
+        check(rel_close(f[keep], f_ref, rtol, 1e6), f"group 1 failed: closed form\n{f}")
+    check(rel_close(T @ f, tau, rtol, 1e7), "tau kept after the worst single failure")
+    # Large demands: never beyond a rating, status says so, all finite.
+    rng = np.random.default_rng(11)
+    for k in range(15):
+        tau = rng.uniform([-4e6, -2e6, -4e8], [4e6, 2e6, 4e8])
+        d = alloc_json("shuttle_tanker", tau)
+        check_limits(doc, d, "tanker")
+        check(d["status"] in ("ok", "saturated", "infeasible"), d["status"])
+        if d["status"] == "ok":
+            check(rel_close(d["tau_achieved"], tau, 1e-4, 1e7), "ok means tau met")
+    # The Walsh method on a vessel without the structure: refused, exit 1.
+    p = run("alloc", "--vessel", vessel("shuttle_tanker"), "--tau", "1,2,3", "--method", "walsh",
+            expect_rc=1)
+    check("Walsh" in p.stderr, p.stderr)
+    # Text output.
+    p = run("alloc", "--vessel", vessel("shuttle_tanker"), "--tau", "1e5,0,0", expect_rc=0)
+    check("No.6 main prop+rudder" in p.stdout, "text output lists the thrusters")
+
+
+CASES = {k[5:]: v for k, v in globals().items() if k.startswith("case_")}
+
+
+def main():
+    global ARGS, FLOAT
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--exe", required=True)
+    ap.add_argument("--emulator", default="")
+    ap.add_argument("--src", required=True)
+    ap.add_argument("--float", action="store_true", help="float core build: looser tolerances")
+    ap.add_argument("case", choices=sorted(CASES))
+    ARGS = ap.parse_args()
+    FLOAT = ARGS.float
+    CASES[ARGS.case]()
+    print(f"test_cli {ARGS.case}: ok")
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except AssertionError as e:
+        print(f"FAIL: {e}", file=sys.stderr)
+        sys.exit(1)
