@@ -10,10 +10,8 @@ if(TARGET hf-core AND HF_PYTHON)
   if(NOT HF_REAL_DOUBLE)
     set(hf_cli_float "--float")
   endif()
-  set(HF_CLI_CASES help usage_errors bad_files describe_matches_reference)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/firmware/app/hf_core_alloc.c)
-    list(APPEND HF_CLI_CASES alloc_walsh_rov alloc_minpower_tanker)
-  endif()
+  set(HF_CLI_CASES help usage_errors bad_files describe_matches_reference alloc_walsh_rov
+                   alloc_minpower_tanker)
   foreach(case ${HF_CLI_CASES})
     add_test(NAME test_cli__${case}
              COMMAND ${HF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py

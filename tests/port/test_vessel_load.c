@@ -144,7 +144,7 @@ static void test_vessel_load__base_fixture_is_valid(void **state)
     assert_string_equal(g_err, "");
     assert_int_equal(g_v.n_thrusters, 2);
     /* azimuth without direction_deg: zero-command angle 0 */
-    assert_true(g_v.thr[1].direction_rad == 0.0);
+    assert_true((double)g_v.thr[1].direction_rad == 0.0);
     assert_false(g_v.depth.enabled);
 }
 
@@ -195,7 +195,7 @@ static void test_vessel_load__shuttle_tanker_has_the_seed_values_in_si(void **st
         assert_int_equal(t->id, ids[i]);
         assert_int_equal(t->type, types[i]);
         assert_near_rel((double)t->x_m, x_m[i]);
-        assert_true(t->y_m == 0.0);
+        assert_true((double)t->y_m == 0.0);
         assert_near_rel((double)t->max_fwd_N, fwd[i]);
         assert_true((double)t->max_rev_N == rev[i]);
         assert_near_rel((double)t->k_thrust_N_s2, k[i]);
