@@ -3,7 +3,9 @@
 
 For each case (protocol: tests/bench/README.md):
   check    prog --check NAME                       -> ok / FAIL + note
-  ns/call  prog --case NAME --auto --budget-ms B   -> median of 11 batches, CLOCK_MONOTONIC
+  ns/call  prog --case NAME --auto --budget-ms B   -> median of 11 batches, CLOCK_MONOTONIC;
+           repeated --repeat times (default 3, spread over the run), the lowest median kept
+           (other work on the machine only ever adds time)
   Ir/call  valgrind --tool=callgrind prog --case NAME --iters N, at N1 and N2 = 2 N1:
            (Ir(N2) - Ir(N1)) / (N2 - N1); set-up, warm-up and batch overhead cancel.
 Both figures are reported net of the program's built-in "<program>.nop" case (the harness's
@@ -122,6 +124,7 @@ def main():
     ap.add_argument("--only", default="", help="regex: run only the matching cases (and the "
                     "baselines they compare against)")
     ap.add_argument("--budget-ms", type=float, default=150.0, help="native timing per case")
+    ap.add_argument("--repeat", type=int, default=3, help="native timing runs per case")
     ap.add_argument("--cg-ms", type=float, default=8.0,
                     help="native time of the longer callgrind run per case")
     ap.add_argument("--jobs", type=int, default=max(1, os.cpu_count() or 1))
@@ -155,14 +158,23 @@ def main():
         keep |= {nop_of[by_name[n]["prog"]]["name"] for n in list(keep) if n in by_name}
         cases = [c for c in cases if c["name"] in keep]
 
-    # 1. checks (fast), 2. native timing, serially so that runs do not disturb each other.
+    # 1. checks (fast), 2. native timing, serially so that runs do not disturb each other;
+    # the repeats go round all cases so that a burst of load spoils at most one of them.
     for c in cases:
         c["check"], c["note"] = check_case(c)
-        try:
-            c["ns_raw"] = native_ns(c, a.budget_ms)
-        except Exception as e:  # noqa: BLE001
-            c["ns_raw"] = None
-            errors.append(str(e))
+        c["ns_runs"] = []
+    for rep in range(max(1, a.repeat)):
+        for c in cases:
+            if c.get("ns_failed"):
+                continue
+            try:
+                c["ns_runs"].append(native_ns(c, a.budget_ms))
+            except Exception as e:  # noqa: BLE001
+                c["ns_failed"] = True
+                errors.append(str(e))
+        print(f"  [native] round {rep + 1}/{a.repeat} done", file=sys.stderr, flush=True)
+    for c in cases:
+        c["ns_raw"] = min(c["ns_runs"]) if c["ns_runs"] and not c.get("ns_failed") else None
         print(f"  [native] {c['name']:<36} {fmt_num(c['ns_raw'])} ns  check {c['check']}",
               file=sys.stderr, flush=True)
 
@@ -256,7 +268,8 @@ def main():
                f"{len(cases)} cases; {time.time() - t_start:.0f} s on {host.nodename} "
                f"({host.machine}, {os.cpu_count()} CPUs)")
     legend = ("Ir/call: instructions per call from callgrind, (Ir(N2) - Ir(N1)) / (N2 - N1); "
-              "ns/call: median of 11 batches, CLOCK_MONOTONIC, Release build. Both net of the "
+              f"ns/call: median of 11 batches, CLOCK_MONOTONIC, lowest of {a.repeat} runs, "
+              "Release build. Both net of the "
               "program's `.nop` row (harness overhead). Ratios are case / baseline; "
               "\"faster\" targets need baseline / case >= x on their metric.")
     text = "\n".join(lines)
@@ -280,7 +293,8 @@ def main():
             fh.write("\t".join("" if r[k] is None else str(r[k]) for k in keys) + "\n")
     with open(os.path.join(a.out, "bench.json"), "w") as fh:
         json.dump({"rows": rows, "cases": [{k: c.get(k) for k in (
-            "name", "prog", "desc", "check", "note", "ir", "ns", "ir_raw", "ns_raw", "cg_iters")}
+            "name", "prog", "desc", "check", "note", "ir", "ns", "ir_raw", "ns_raw", "ns_runs",
+            "cg_iters")}
             for c in cases], "errors": errors, "summary": summary}, fh, indent=1)
     print(f"\nwritten: {os.path.join(a.out, 'bench.md')} (+ bench.tsv, bench.json)")
 

@@ -54,6 +54,14 @@ foreach(src ${HF_BENCH_C_SOURCES} ${HF_BENCH_CXX_SOURCES})
   list(APPEND HF_BENCH_ALL_TARGETS ${HF_BENCH_TARGETS})
 endforeach()
 
+# The cases' correctness checks are also CTest tests (when tests are built with the bench).
+if(HF_BUILD_TESTS)
+  foreach(t ${HF_BENCH_ALL_TARGETS})
+    add_test(NAME ${t}_checks COMMAND ${t} --check-all)
+    set_tests_properties(${t}_checks PROPERTIES TIMEOUT 300)
+  endforeach()
+endif()
+
 # tools/bench builds this one target and reads programs.txt (one absolute path per line).
 add_custom_target(hf_bench_all)
 set(HF_BENCH_LIST_CONTENT "")

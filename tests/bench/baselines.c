@@ -35,33 +35,12 @@ static int32_t hf_bl_sat_q31(int64_t v)
     return (int32_t)v;
 }
 
-static int16_t hf_bl_sat_q15(int64_t v)
-{
-    if (v > INT16_MAX) {
-        return INT16_MAX;
-    }
-    if (v < INT16_MIN) {
-        return INT16_MIN;
-    }
-    return (int16_t)v;
-}
-
 void hf_bl_dense43_q31(const int32_t p[4][3], int shift, const int32_t tau[3], int32_t f[4])
 {
     for (int i = 0; i < 4; ++i) {
         const int64_t acc = (((int64_t)p[i][0] * tau[0]) >> 1) +
                             (((int64_t)p[i][1] * tau[1]) >> 1) + (((int64_t)p[i][2] * tau[2]) >> 1);
         f[i] = hf_bl_sat_q31(acc >> (30 - shift));
-    }
-}
-
-void hf_bl_dense43_q15(const int16_t p[4][3], int shift, const int16_t tau[3], int16_t f[4])
-{
-    for (int i = 0; i < 4; ++i) {
-        const int64_t acc = (int64_t)((int32_t)p[i][0] * tau[0]) +
-                            (int64_t)((int32_t)p[i][1] * tau[1]) +
-                            (int64_t)((int32_t)p[i][2] * tau[2]);
-        f[i] = hf_bl_sat_q15(acc >> (15 - shift));
     }
 }
 

@@ -1,6 +1,6 @@
 /// @file baselines.h
 /// Reference implementations the allocation benchmarks are compared against (issue 2):
-///  - a hand-written dense 4x3 matrix-vector product f = P tau (double, float, Q31, Q15), the
+///  - a hand-written dense 4x3 matrix-vector product f = P tau (double, float, Q31), the
 ///    floor any allocator of a 4-thruster, 3-DOF layout is measured against;
 ///  - a weighted pseudo-inverse solved from scratch on every call with GSL's SVD
 ///    (gsl_linalg_SV_decomp on the scaled configuration matrix);
@@ -38,10 +38,6 @@ void hf_bl_dense43_f32(const float p[4][3], const float tau[3], float f[4]);
 /// lets |P| reach 2^shift (CMSIS-DSP's postShift). Arithmetic right shifts (GCC and Clang define
 /// >> of a negative value as arithmetic), saturation to [-2^31, 2^31 - 1].
 void hf_bl_dense43_q31(const int32_t p[4][3], int shift, const int32_t tau[3], int32_t f[4]);
-
-/// Q15: as hf_bl_dense43_q31 with Q15 p and tau, Q30 products summed in int64 (three of them can
-/// exceed int32), shifted by (15 - shift) and saturated to Q15.
-void hf_bl_dense43_q15(const int16_t p[4][3], int shift, const int16_t tau[3], int16_t f[4]);
 
 // ---- GSL weighted pseudo-inverse ---------------------------------------------------------------
 

@@ -9,6 +9,7 @@
 ///                                        batches; prints the median ns/call of the batches
 ///   prog --case NAME --auto [--budget-ms T] the same, N chosen so the timed part takes ~T ms
 ///   prog --check NAME                    set-up then the case's own correctness check
+///   prog --check-all                     every case's check in turn (CTest runs this)
 ///
 /// The warm-up count and the batch count do not depend on N, so under valgrind --tool=callgrind
 /// the instruction count Ir(N) = a + b N exactly (for input tables whose size divides N) and
@@ -163,7 +164,8 @@ static inline double hf_bench_time(const hf_bench_case_t *c, uint64_t n, double 
 static inline int hf_bench_usage(const char *prog)
 {
     fprintf(stderr,
-            "usage: %s --list | --check NAME | --case NAME (--iters N | --auto [--budget-ms T])\n"
+            "usage: %s --list | --check NAME | --check-all |\n"
+            "       --case NAME (--iters N | --auto [--budget-ms T])\n"
             "  protocol: tests/bench/README.md\n",
             prog);
     return 2;
@@ -178,7 +180,8 @@ static inline int hf_bench_usage(const char *prog)
 /// The harness main. tag names the program: it adds a built-in case "<tag>.nop" (the harness's
 /// own per-call overhead: call through the table, input index, one store), which tools/bench
 /// subtracts from every other case of the same program.
-/// Exit codes: 0 ok, 1 check failed, 2 usage, 3 unknown case, 4 set-up failed.
+/// Exit codes: 0 ok, 1 check failed (--check-all: any), 2 usage, 3 unknown case, 4 set-up
+/// failed.
 static inline int hf_bench_main(int argc, char **argv, const char *tag,
                                 const hf_bench_case_t *cases, size_t n_cases)
 {
@@ -192,6 +195,8 @@ static inline int hf_bench_main(int argc, char **argv, const char *tag,
         } else if (!strcmp(argv[a], "--case") && a + 1 < argc) {
             mode = "case";
             name = argv[++a];
+        } else if (!strcmp(argv[a], "--check-all")) {
+            mode = "check-all";
         } else if (!strcmp(argv[a], "--check") && a + 1 < argc) {
             mode = "check";
             name = argv[++a];
@@ -232,6 +237,24 @@ static inline int hf_bench_main(int argc, char **argv, const char *tag,
             }
         }
         return 0;
+    }
+
+    if (!strcmp(mode, "check-all")) {
+        int failed = 0;
+        for (size_t k = 0; k < n_cases; ++k) {
+            const hf_bench_case_t *x = &cases[k];
+            char note[256] = "(no check)";
+            int rc = x->setup ? x->setup(x->ctx) : 0;
+            if (rc != 0) {
+                snprintf(note, sizeof note, "set-up failed");
+            } else if (x->check) {
+                rc = x->check(x->ctx, note, sizeof note);
+            }
+            printf("check\t%s\t%s\t%s\n", x->name, rc == 0 ? "ok" : "FAIL", note);
+            failed += rc != 0;
+        }
+        printf("%d of %u checks failed\n", failed, (unsigned)n_cases);
+        return failed ? 1 : 0;
     }
 
     const hf_bench_case_t *c = NULL;
