@@ -294,7 +294,7 @@ bool load_scenario(const std::string &path, const std::string &repo_root, Scenar
     const std::string vessel = rd.str(ts, "vessel", true, "");
     const std::string mode = rd.str(ts, "mode", true, "dp");
     out.duration_s = rd.num(ts, "duration_s", true, 0.0, 1e-3, 1e7);
-    out.dt_s = rd.num(ts, "dt_s", false, out.dt_s, 1e-4, 10.0);
+    out.dt_s = rd.num(ts, "dt_s", false, out.dt_s, 1e-4, 1.0);
     out.meas_period_s = rd.num(ts, "meas_period_s", false, out.meas_period_s, 1e-4, 60.0);
     out.reply_timeout_s = rd.num(ts, "reply_timeout_s", false, out.reply_timeout_s, 1e-3, 3600.0);
     const double seed = rd.num(ts, "seed", false, 1.0, 0.0, 4294967295.0);

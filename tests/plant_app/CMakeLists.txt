@@ -36,3 +36,13 @@ add_test(NAME test_lcm_types__python_round_trip
          COMMAND ${HF_TEST_PY} ${here}/test_lcm_python.py)
 set_tests_properties(test_lcm_types__python_round_trip PROPERTIES
                      ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}")
+
+# hf-plant end to end (needs the executable, i.e. the physics library).
+if(TARGET hf-plant)
+  foreach(case cli bad_scenario open_loop realtime lockstep timeout)
+    add_test(NAME test_plant_app__${case}
+             COMMAND ${HF_TEST_PY} ${here}/test_plant_app.py $<TARGET_FILE:hf-plant> ${case})
+    set_tests_properties(test_plant_app__${case} PROPERTIES
+                         ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}" TIMEOUT 300)
+  endforeach()
+endif()

@@ -1,0 +1,254 @@
+#!/usr/bin/env python3
+"""End-to-end tests of the hf-plant executable (one CTest test per case):
+
+  cli           unknown flags and bad values are refused (exit 2), --help works
+  bad_scenario  a bad scenario file is refused with file:line: field (exit 1)
+  open_loop     --open-loop --lockstep writes the documented CSV; physics invariants hold
+  realtime      without --lockstep a run takes its simulated time on the wall clock
+  lockstep      lockstep over UDP multicast in a private network namespace against
+                fake_controller.py: matching, a timeout, a late reply, LCM fault injection
+  timeout       lockstep with no controller: the timeout is reported, exit 3
+
+usage: test_plant_app.py HF_PLANT CASE   (PYTHONPATH must hold the generated holdfast types)
+Network: the lockstep cases run inside `unshare -n` (a new, empty network namespace with only
+loopback), so no packet can leave the machine; the LCM URL also has ttl=0.
+"""
+import csv
+import math
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+URL = "udpm://239.255.76.67:7667?ttl=0"
+NETNS_SETUP = "ip link set lo up && ip link set lo multicast on && ip route add 239.0.0.0/8 dev lo"
+
+# The CSV columns documented in docs/scenarios.md (n = number of thrusters).
+BASE_COLUMNS = ("t_s,x_m,y_m,psi_rad,u_m_s,v_m_s,r_rad_s,z_m,cp_x_m,cp_y_m,cp_err_m,"
+                "X_wind_N,Y_wind_N,N_wind_Nm,X_current_N,Y_current_N,N_current_Nm,"
+                "X_wave2_N,Y_wave2_N,N_wave2_Nm,X_thrust_N,Y_thrust_N,N_thrust_Nm,"
+                "wf_surge_m,wf_sway_m,wf_yaw_rad").split(",")
+
+
+def columns(n):
+    cols = list(BASE_COLUMNS)
+    for q in ("thrust_N", "angle_rad", "rpm", "faults"):
+        cols += [f"thr{i}_{q}" for i in range(n)]
+    return cols
+
+
+class Check:
+    def __init__(self):
+        self.fails = 0
+
+    def __call__(self, cond, what):
+        print(("ok   " if cond else "FAIL ") + what)
+        if not cond:
+            self.fails += 1
+        return cond
+
+
+def run(args, timeout=120, **kw):
+    p = subprocess.run(args, capture_output=True, text=True, timeout=timeout, **kw)
+    print(f"$ {' '.join(args)}\n  exit {p.returncode}")
+    for line in (p.stdout + p.stderr).splitlines()[:40]:
+        print("  | " + line)
+    return p
+
+
+def summary_value(text, label):
+    m = re.search(label, text)
+    return m.groups() if m else None
+
+
+def in_netns(argv):
+    """Re-run this script's case inside a private network namespace."""
+    if os.environ.get("HF_IN_NETNS") == "1":
+        return None
+    env = dict(os.environ, HF_IN_NETNS="1")
+    inner = NETNS_SETUP + " && exec " + " ".join(f"'{a}'" for a in [sys.executable] + argv)
+    p = subprocess.run(["unshare", "-n", "sh", "-c", inner], env=env, timeout=300)
+    return p.returncode
+
+
+# ---- cases ------------------------------------------------------------------------------------
+def case_cli(plant, ck):
+    sc = os.path.join(ROOT, "config/scenarios/tanker_env1_all.toml")
+    p = run([plant, "--scenario", sc, "--bogus"])
+    ck(p.returncode == 2, "unknown flag: exit 2")
+    ck("unknown option '--bogus'" in p.stderr, "unknown flag: named in the message")
+    p = run([plant, "--lockstep"])
+    ck(p.returncode == 2 and "--scenario FILE is required" in p.stderr, "missing --scenario")
+    p = run([plant, "--scenario", sc, "--duration", "-3"])
+    ck(p.returncode == 2 and "'--duration' must be a number > 0, got '-3'" in p.stderr,
+       "negative duration refused")
+    p = run([plant, "--scenario", sc, "--duration", "nan"])
+    ck(p.returncode == 2 and "must be a number > 0" in p.stderr, "NaN duration refused")
+    p = run([plant, "--scenario", sc, "--csv"])
+    ck(p.returncode == 2 and "'--csv' needs a value" in p.stderr, "flag without value")
+    p = run([plant, "--help"])
+    ck(p.returncode == 0 and "--lockstep" in p.stdout and "--open-loop" in p.stdout, "--help")
+
+
+def case_bad_scenario(plant, ck):
+    with tempfile.TemporaryDirectory() as d:
+        bad = os.path.join(d, "bad.toml")
+        with open(os.path.join(ROOT, "config/scenarios/tanker_env2_all.toml")) as f:
+            text = f.read()
+        text = text.replace("[environment.wind]\nspeed_m_s", "[environment.wind]\nspeeed_m_s")
+        line = text.splitlines().index("speeed_m_s = 21.0") + 1
+        with open(bad, "w") as f:
+            f.write(text.replace("../vessels/", os.path.join(ROOT, "config/vessels/")))
+        p = run([plant, "--scenario", bad, "--open-loop", "--lockstep", "--lcm-url", "memq://"])
+        ck(p.returncode == 1, "bad scenario: exit 1")
+        want = f"hf-plant: {bad}:{line}: environment.wind.speeed_m_s: unknown key"
+        ck(want in p.stderr, f"message '{want}'")
+        p = run([plant, "--scenario", os.path.join(d, "missing.toml"), "--lcm-url", "memq://"])
+        ck(p.returncode == 1 and "missing.toml" in p.stderr, "missing file named")
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], [[float(x) for x in r] for r in rows[1:]]
+
+
+def case_open_loop(plant, ck):
+    sc = os.path.join(HERE, "data/open_loop_main.toml")
+    with tempfile.TemporaryDirectory() as d:
+        out = os.path.join(d, "truth.csv")
+        p = run([plant, "--scenario", sc, "--open-loop", "--lockstep", "--lcm-url", "memq://",
+                 "--csv", out])
+        ck(p.returncode == 0, "open loop: exit 0")
+        header, rows = read_csv(out)
+    n = 6
+    ck(header == columns(n), f"CSV header is the documented {len(columns(n))} columns")
+    ck(len(rows) == 121, f"one row per measurement period: {len(rows)} rows for 60 s / 0.5 s + 1")
+    col = {name: i for i, name in enumerate(header)}
+    ck(all(len(r) == len(header) for r in rows), "every row complete")
+    ck(all(math.isfinite(v) for r in rows for v in r), "every value finite")
+    t = [r[col["t_s"]] for r in rows]
+    ck(all(abs(t[k] - 0.5 * k) < 1e-9 for k in range(len(t))), "t_s = 0, 0.5, 1.0, ...")
+    # zero thrust and calm water for the first 5 s: the vessel does not move
+    still = [r for r in rows if r[col["t_s"]] <= 5.0]
+    ck(max(abs(r[col["x_m"]]) + abs(r[col["y_m"]]) + abs(r[col["u_m_s"]]) for r in still) < 1e-9,
+       "no thrust, no environment: at rest")
+    # centre-line thrust in calm water: pure surge (symmetry), forward
+    ck(max(abs(r[col["v_m_s"]]) + abs(r[col["r_rad_s"]]) + abs(r[col["y_m"]]) for r in rows) < 1e-6,
+       "centre-line thrust: no sway, no yaw")
+    u = [r[col["u_m_s"]] for r in rows]
+    k40 = t.index(40.0)
+    k5 = t.index(5.0)
+    ck(all(u[k + 1] > u[k] for k in range(k5 + 1, k40)), "u grows while No.6 pushes")
+    ck(rows[k40][col["x_m"]] > 0.0, "and the vessel moved ahead (x > 0)")
+    # the thrust follows the 600 kN command with the first-order lag (time_const_s 6 s)
+    thr = [r[col["thr5_thrust_N"]] for r in rows]
+    ck(abs(thr[k40] - 600e3) < 0.05 * 600e3, f"No.6 thrust at 40 s {thr[k40]:.0f} N ~ 600 kN")
+    ck(abs(rows[k40][col["X_thrust_N"]] - thr[k40]) < 1e-6 * 600e3 + 1.0,
+       "X_thrust_N = No.6 thrust (on the axis, angle 0)")
+    ck(all(abs(r[col[f"thr{i}_thrust_N"]]) < 1e-9 for r in rows for i in range(5)),
+       "unscripted thrusters give no thrust")
+    # No.6 fails at 40 s: flagged FAULT_FAILED (1) from then on, thrust decays to zero
+    flags = [int(r[col["thr5_faults"]]) for r in rows]
+    ck(all(f & 1 == 0 for f in flags[:k40]) and all(f & 1 for f in flags[k40:]),
+       "FAULT_FAILED on No.6 exactly from 40 s")
+    ck(abs(thr[-1]) < 0.2 * abs(thr[k40]), f"failed thrust decays: {thr[-1]:.0f} N at 60 s")
+    ck("faults            applied 1" in p.stdout, "summary: 1 fault applied")
+
+
+def case_realtime(plant, ck):
+    sc = os.path.join(HERE, "data/open_loop_main.toml")
+    p = run([plant, "--scenario", sc, "--open-loop", "--duration", "1.5", "--lcm-url", "memq://"])
+    ck(p.returncode == 0, "real time: exit 0")
+    v = summary_value(p.stdout, r"simulated\s+([\d.]+) s in ([\d.]+) s wall")
+    ck(v is not None, "summary has simulated/wall time")
+    if v:
+        sim, wall = float(v[0]), float(v[1])
+        ck(abs(sim - 1.5) < 1e-6, f"simulated {sim} s")
+        ck(1.45 <= wall <= 2.5, f"paced by the wall clock: {wall} s for 1.5 s")
+
+
+def case_lockstep(plant, ck, argv):
+    rc = in_netns(argv)
+    if rc is not None:
+        sys.exit(rc)
+    sc = os.path.join(HERE, "data/lockstep_tanker.toml")
+    with tempfile.TemporaryDirectory() as d:
+        report = os.path.join(d, "ctrl.txt")
+        out = os.path.join(d, "truth.csv")
+        ctrl = subprocess.Popen([sys.executable, os.path.join(HERE, "fake_controller.py"), URL,
+                                 report], stdout=subprocess.PIPE, text=True)
+        ck(ctrl.stdout.readline().strip() == "ready", "fake controller subscribed")
+        p = run([plant, "--scenario", sc, "--lockstep", "--lcm-url", URL, "--csv", out])
+        try:
+            ctrl.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            ctrl.kill()
+        with open(report) as f:
+            rep = dict(line.strip().split("=", 1) for line in f if "=" in line)
+        print("controller report:", rep)
+        header, rows = read_csv(out)
+    ck(p.returncode == 0, "lockstep: exit 0")
+    s = p.stdout
+    ck("measurements      11" in s, "11 measurements (5 s / 0.5 s + 1)")
+    got = summary_value(s, r"received (\d+), used (\d+), missed (\d+) \(timeouts\), late (\d+), "
+                           r"unmatched (\d+), wrong size (\d+)")
+    ck(got == ("11", "9", "1", "1", "0", "1"),
+       f"received 11, used 9, missed 1, late 1, unmatched 0, wrong size 1: got {got}")
+    ck("timeout: no HF_CMD answered measurement seq 5" in p.stderr, "the timeout is reported")
+    ck("faults            applied 1, rejected 1" in s, "LCM fault: 1 applied, 1 rejected")
+    ck(rep.get("setpoint_before_first_meas") == "1", "mission (setpoint) before measurement 0")
+    ck(rep.get("sim_time_ok") == "1", "sim_time_us = seq * 0.5 s on every measurement")
+    ck(rep.get("setpoint_heading_ok") == "1", "set point heading 180 deg = -pi wrapped")
+    ck(rep.get("feedback_failed_thr1") == "1", "thruster_feedback_t shows FAULT_FAILED on index 1")
+    col = {name: i for i, name in enumerate(header)}
+    thr5 = [r[col["thr5_thrust_N"]] for r in rows]
+    ck(thr5[-1] > 50e3, f"the controller's 200 kN on No.6 drives the plant ({thr5[-1]:.0f} N)")
+    f1 = [int(r[col["thr1_faults"]]) for r in rows]
+    ck(f1[0] & 1 == 0 and f1[-1] & 1 == 1, "CSV: thruster 1 healthy at start, failed at the end")
+    f0 = [int(r[col["thr0_faults"]]) for r in rows]
+    # seq 5 went unanswered: FAULT_NO_COMMAND (32) on measurement 6's truth row, gone on 7
+    ck(f0[6] & 32 and not f0[7] & 32, "FAULT_NO_COMMAND after the missed reply only")
+
+
+def case_timeout(plant, ck, argv):
+    rc = in_netns(argv)
+    if rc is not None:
+        sys.exit(rc)
+    sc = os.path.join(HERE, "data/lockstep_tanker.toml")
+    p = run([plant, "--scenario", sc, "--lockstep", "--lcm-url", URL, "--reply-timeout", "0.05",
+             "--duration", "60"])
+    ck(p.returncode == 3, "no controller: exit 3")
+    ck("lockstep: timeout: no HF_CMD answered measurement seq 0 (sim t 0.000 s) within 0.050 s"
+       in p.stderr, "first timeout reported with seq, sim time and timeout")
+    ck("10 consecutive timeouts: no controller is answering" in p.stderr, "abort reported")
+    ck("missed 10 (timeouts)" in p.stdout, "summary: missed 10")
+    ck("STOPPED: no controller answered" in p.stdout, "summary says stopped")
+
+
+def main(argv):
+    if len(argv) != 3:
+        print(__doc__)
+        return 2
+    plant, case = argv[1], argv[2]
+    ck = Check()
+    cases = {"cli": case_cli, "bad_scenario": case_bad_scenario, "open_loop": case_open_loop,
+             "realtime": case_realtime}
+    if case in cases:
+        cases[case](plant, ck)
+    elif case == "lockstep":
+        case_lockstep(plant, ck, argv)
+    elif case == "timeout":
+        case_timeout(plant, ck, argv)
+    else:
+        print(f"unknown case {case}")
+        return 2
+    print(f"{case}: {ck.fails} failures")
+    return 1 if ck.fails else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
