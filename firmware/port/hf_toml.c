@@ -385,7 +385,7 @@ static bool scan_digits(const char *tok, size_t *k, char *buf, size_t *b)
 /// Parse a number token at the cursor into e (type, num, i64).
 static hf_toml_status_t parse_number(parser_t *p, hf_toml_entry_t *e)
 {
-    char tok[NUM_MAX_LEN];
+    char tok[NUM_MAX_LEN] = {0};
     size_t tl = 0;
     while (p->i < p->n) {
         int c = peek(p, 0);

@@ -675,7 +675,7 @@ hf_status_t hf_vessel_from_toml(const hf_toml_doc_t *doc, hf_vessel_t *out,
     L.err = err;
     L.err_len = err_len;
     L.st = HF_OK;
-    hf_vessel_extra_t xdummy;
+    hf_vessel_extra_t xdummy = {0.0, 0.0, 0.0, 0.0};
     hf_vessel_extra_t *x = extra != NULL ? extra : &xdummy;
     memset(x, 0, sizeof *x);
     memset(out, 0, sizeof *out);
