@@ -20,6 +20,12 @@
 #define MP_FEAS_TOL HF_R(1e-9)
 #define MP_SAT_TOL  HF_R(1e-12)
 #endif
+#if HF_REAL_IS_FLOAT
+#define MP_NEWTON_MU HF_R(1e-6) ///< Levenberg damping of the dual Newton step, relative
+#else
+#define MP_NEWTON_MU HF_R(1e-12)
+#endif
+#define MP_NEWTON_LS 40U ///< Armijo halvings per dual Newton step
 /// Below this normalised magnitude a virtual azimuth's angle is meaningless (in the cone).
 #define MP_TINY HF_R(1e-9)
 /// Components of a null-space normal smaller than this are taken as zero (under-actuation).
@@ -90,6 +96,7 @@ hf_status_t hf_minpower_init(hf_minpower_t *self, const hf_vessel_t *vessel,
     self->f_ref = HF_R(0.0);
     self->l_ref = HF_R(1.0);
     self->all_mask = 0;
+    self->has_main = false;
     for (uint32_t i = 0; i < self->n_thr; ++i) {
         const hf_thruster_cfg_t *th = &vessel->thr[i];
         self->type[i] = (uint8_t)th->type;
@@ -115,6 +122,7 @@ hf_status_t hf_minpower_init(hf_minpower_t *self, const hf_vessel_t *vessel,
             }
         }
         self->all_mask |= (hf_mask_t)1U << i;
+        self->has_main = self->has_main || th->type == HF_THR_MAIN_RUDDER;
         self->f_ref = hf_max(self->f_ref, th->max_fwd_N);
         self->l_ref = hf_max(self->l_ref, hf_max(hf_fabs(th->x_m), hf_fabs(th->y_m)));
     }
@@ -210,6 +218,7 @@ static void refactor(hf_minpower_t *self, hf_mask_t ready)
     } else {
         self->rank = hf_sym3_pinv(&self->mfull, MP_EIG_TOL, &minv);
     }
+    self->minv = minv;
     for (uint32_t j = 0; j < self->T.m; ++j) {
         const uint32_t i = self->T.col_thr[j];
         hf_real_t c[HF_DOF];
@@ -593,6 +602,277 @@ static void apply_T(const hf_minpower_t *self, const hf_real_t f[HF_MAX_GEN], hf
     }
 }
 
+/* Compose the SI generalised thrusts of the pass state into pass_f (limits enforced) and
+ * check T f = tau_n within MP_FEAS_TOL. */
+static bool compose_and_check(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF])
+{
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        self->pass_f[j] = HF_R(0.0);
+    }
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (self->mode[i] == MODE_OFF) {
+            continue;
+        }
+        hf_real_t fx;
+        hf_real_t fy;
+        body_force(self, i, &fx, &fy);
+        const uint32_t j = self->T.thr_col[i];
+        self->pass_f[j] = fx * self->f_ref;
+        if (self->T.thr_ncol[i] == 2U) {
+            self->pass_f[j + 1U] = fy * self->f_ref;
+        }
+    }
+    enforce_limits(self, self->pass_f);
+    hf_real_t ach[HF_DOF];
+    hf_real_t ach_n[HF_DOF];
+    apply_T(self, self->pass_f, ach);
+    to_norm(self, ach, ach_n);
+    const hf_real_t res[HF_DOF] = {ach_n[0] - tau_n[0], ach_n[1] - tau_n[1], ach_n[2] - tau_n[2]};
+    return inf_norm3(res) <= MP_FEAS_TOL * hf_max(HF_R(1.0), inf_norm3(tau_n));
+}
+
+/* ---- exact fallback: dual Newton ----------------------------------------------------------
+ * The convex problem  min 1/2 sum |f_i|^2 / w_i  s.t.  T f = tau, f_i in C_i  (C_i: interval,
+ * disc, or rudder cone intersected with the disc / the astern shaft interval for a main
+ * propeller) has the concave dual  g(y) = y^T tau + sum_i min_{f in C_i} (1/2 |f|^2 / w_i -
+ * y^T T_i f),  maximised over y in R^3. The inner minimiser is the projection onto C_i of the
+ * unconstrained wish w_i T_i^T y (per-thruster weights are isotropic), grad g = tau - T f(y).
+ * Semi-smooth Newton on the 3 dual variables with an Armijo line search: T f = tau to rounding
+ * when tau is feasible, f inside the limits by construction; an infeasible tau leaves g
+ * unbounded and the iteration ends unmet after HF_MP_NEWTON_ITER steps. */
+
+/* Projection of p (2-D, shaft frame) onto the cone {amin <= angle <= amax} (|a| < 90 deg)
+ * intersected with the disc of radius r; jl is the Jacobian of the projection. */
+static void proj_cone_disc(const hf_minpower_t *self, uint32_t i, hf_real_t p[2], hf_real_t r,
+                           hf_real_t jl[2][2], bool *on_ray)
+{
+    const hf_real_t a = hf_atan2(p[1], p[0]);
+    hf_real_t q[2];
+    *on_ray = false;
+    if (p[0] > HF_R(0.0) && a >= self->amin[i] && a <= self->amax[i]) {
+        q[0] = p[0];
+        q[1] = p[1];
+        jl[0][0] = jl[1][1] = HF_R(1.0);
+        jl[0][1] = jl[1][0] = HF_R(0.0);
+    } else {
+        const hf_real_t r1[2] = {hf_cos(self->amax[i]), hf_sin(self->amax[i])};
+        const hf_real_t r2[2] = {hf_cos(self->amin[i]), hf_sin(self->amin[i])};
+        const hf_real_t d1 = p[0] * r1[0] + p[1] * r1[1];
+        const hf_real_t d2 = p[0] * r2[0] + p[1] * r2[1];
+        const hf_real_t *rr = d1 >= d2 ? r1 : r2;
+        const hf_real_t d = hf_max(d1, d2);
+        if (!(d > HF_R(0.0))) {
+            q[0] = q[1] = HF_R(0.0);
+            jl[0][0] = jl[0][1] = jl[1][0] = jl[1][1] = HF_R(0.0);
+        } else {
+            q[0] = d * rr[0];
+            q[1] = d * rr[1];
+            *on_ray = true;
+            for (uint32_t u = 0; u < 2U; ++u) {
+                for (uint32_t v = 0; v < 2U; ++v) {
+                    jl[u][v] = rr[u] * rr[v];
+                }
+            }
+        }
+    }
+    /* Projection onto cone-and-disc = radial clip of the projection onto the cone. */
+    const hf_real_t mag = hf_sqrt(q[0] * q[0] + q[1] * q[1]);
+    if (mag > r) {
+        const hf_real_t sc = r / mag;
+        if (*on_ray) {
+            jl[0][0] = jl[0][1] = jl[1][0] = jl[1][1] = HF_R(0.0);
+        } else {
+            const hf_real_t u0 = q[0] / mag;
+            const hf_real_t u1 = q[1] / mag;
+            jl[0][0] = sc * (HF_R(1.0) - u0 * u0);
+            jl[1][1] = sc * (HF_R(1.0) - u1 * u1);
+            jl[0][1] = jl[1][0] = -sc * u0 * u1;
+        }
+        q[0] *= sc;
+        q[1] *= sc;
+    }
+    p[0] = q[0];
+    p[1] = q[1];
+}
+
+/* f(y) into val/mode, T f into tf, dual value into *g, Hessian (sum T_i J_i T_i^T) into h. */
+static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool astern,
+                      hf_real_t tf[HF_DOF], hf_mat3_t *h, hf_real_t *g, uint32_t *nsat)
+{
+    tf[0] = tf[1] = tf[2] = HF_R(0.0);
+    *g = HF_R(0.0);
+    *nsat = 0;
+    if (h != NULL) {
+        for (uint32_t r = 0; r < HF_DOF; ++r) {
+            for (uint32_t c = 0; c < HF_DOF; ++c) {
+                h->m[r][c] = HF_R(0.0);
+            }
+        }
+    }
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (((self->ready >> i) & 1U) == 0U || self->T.thr_ncol[i] == 0U) {
+            self->mode[i] = MODE_OFF;
+            continue;
+        }
+        const hf_real_t w = self->winv[i];
+        const hf_real_t hi = hf_sqrt(w);
+        const bool main = self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER;
+        if (self->T.thr_ncol[i] == 1U || (main && astern)) {
+            hf_real_t c[HF_DOF];
+            if (main) {
+                angle_col(self, i, self->dir[i], c);
+                self->mode[i] = MODE_ASTERN;
+                self->ang[i] = self->dir[i];
+            } else {
+                tcol(self, self->T.thr_col[i], c);
+                self->mode[i] = MODE_AXIAL;
+            }
+            const hf_real_t lo = -self->max_rev[i] / self->f_ref;
+            const hf_real_t v = c[0] * y[0] + c[1] * y[1] + c[2] * y[2];
+            const hf_real_t wish = w * v;
+            const hf_real_t f = hf_clamp(wish, lo, hi);
+            const hf_real_t jac = (wish > lo && wish < hi) ? w : HF_R(0.0);
+            *nsat += jac == HF_R(0.0) && wish != HF_R(0.0);
+            self->val[i][0] = f;
+            *g += HF_R(0.5) * f * f / w - v * f;
+            for (uint32_t r = 0; r < HF_DOF; ++r) {
+                tf[r] += c[r] * f;
+            }
+            if (h != NULL) {
+                add_outer(h, c, jac);
+            }
+            continue;
+        }
+        hf_real_t cx[HF_DOF];
+        hf_real_t cy[HF_DOF];
+        tcol(self, self->T.thr_col[i], cx);
+        tcol(self, self->T.thr_col[i] + 1U, cy);
+        const hf_real_t vx = cx[0] * y[0] + cx[1] * y[1] + cx[2] * y[2];
+        const hf_real_t vy = cy[0] * y[0] + cy[1] * y[1] + cy[2] * y[2];
+        hf_real_t f[2] = {w * vx, w * vy};
+        hf_real_t jb[2][2];
+        if (main) {
+            /* Shaft frame, project onto cone and disc, back to the body frame. */
+            const hf_real_t cd = hf_cos(self->dir[i]);
+            const hf_real_t sd = hf_sin(self->dir[i]);
+            hf_real_t p[2] = {f[0] * cd + f[1] * sd, -f[0] * sd + f[1] * cd};
+            hf_real_t jl[2][2];
+            bool on_ray;
+            proj_cone_disc(self, i, p, hi, jl, &on_ray);
+            f[0] = p[0] * cd - p[1] * sd;
+            f[1] = p[0] * sd + p[1] * cd;
+            /* jb = R jl R^T, R = [[cd, -sd], [sd, cd]]. */
+            const hf_real_t rm[2][2] = {{cd, -sd}, {sd, cd}};
+            for (uint32_t u = 0; u < 2U; ++u) {
+                for (uint32_t v = 0; v < 2U; ++v) {
+                    hf_real_t acc = HF_R(0.0);
+                    for (uint32_t a = 0; a < 2U; ++a) {
+                        for (uint32_t b = 0; b < 2U; ++b) {
+                            acc += rm[u][a] * jl[a][b] * rm[v][b];
+                        }
+                    }
+                    jb[u][v] = w * acc;
+                }
+            }
+            *nsat += on_ray;
+        } else {
+            const hf_real_t mag = hf_sqrt(f[0] * f[0] + f[1] * f[1]);
+            if (mag > hi) {
+                const hf_real_t sc = hi / mag;
+                const hf_real_t u0 = f[0] / mag;
+                const hf_real_t u1 = f[1] / mag;
+                jb[0][0] = w * sc * (HF_R(1.0) - u0 * u0);
+                jb[1][1] = w * sc * (HF_R(1.0) - u1 * u1);
+                jb[0][1] = jb[1][0] = -w * sc * u0 * u1;
+                f[0] *= sc;
+                f[1] *= sc;
+                *nsat += 1U;
+            } else {
+                jb[0][0] = jb[1][1] = w;
+                jb[0][1] = jb[1][0] = HF_R(0.0);
+            }
+        }
+        self->mode[i] = MODE_AZ;
+        self->val[i][0] = f[0];
+        self->val[i][1] = f[1];
+        *g += HF_R(0.5) * (f[0] * f[0] + f[1] * f[1]) / w - vx * f[0] - vy * f[1];
+        for (uint32_t r = 0; r < HF_DOF; ++r) {
+            tf[r] += cx[r] * f[0] + cy[r] * f[1];
+        }
+        if (h != NULL) {
+            for (uint32_t r = 0; r < HF_DOF; ++r) {
+                for (uint32_t c = 0; c < HF_DOF; ++c) {
+                    h->m[r][c] += jb[0][0] * cx[r] * cx[c] + jb[0][1] * cx[r] * cy[c] +
+                                  jb[1][0] * cy[r] * cx[c] + jb[1][1] * cy[r] * cy[c];
+                }
+            }
+        }
+    }
+    *g += y[0] * self->dual_tau[0] + y[1] * self->dual_tau[1] + y[2] * self->dual_tau[2];
+}
+
+static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool astern,
+                        uint32_t *flags, uint32_t *iters)
+{
+    hf_real_t y[HF_DOF];
+    hf_real_t tf[HF_DOF];
+    hf_real_t g;
+    hf_mat3_t h;
+    uint32_t nsat = 0;
+    self->dual_tau[0] = tau_n[0];
+    self->dual_tau[1] = tau_n[1];
+    self->dual_tau[2] = tau_n[2];
+    /* Start at the unconstrained multiplier y = (T W^-1 T^T)^-1 tau. */
+    hf_mat3_vec(&self->minv, tau_n, y);
+    const hf_real_t tol = HF_R(0.25) * MP_FEAS_TOL * hf_max(HF_R(1.0), inf_norm3(tau_n));
+    for (uint32_t it = 0; it < HF_MP_NEWTON_ITER; ++it) {
+        ++*iters;
+        dual_eval(self, y, astern, tf, &h, &g, &nsat);
+        const hf_real_t r[HF_DOF] = {tau_n[0] - tf[0], tau_n[1] - tf[1], tau_n[2] - tf[2]};
+        if (inf_norm3(r) <= tol) {
+            if (nsat > 0U) {
+                *flags |= HF_MP_FLAG_SATURATED;
+            }
+            return true;
+        }
+        /* Levenberg term keeps the step defined when every thruster is at a limit. */
+        const hf_real_t tr = h.m[0][0] + h.m[1][1] + h.m[2][2];
+        const hf_real_t mu = MP_NEWTON_MU * (tr > HF_R(0.0) ? tr : HF_R(1.0));
+        for (uint32_t k = 0; k < HF_DOF; ++k) {
+            h.m[k][k] += mu;
+        }
+        hf_mat3_t l;
+        hf_real_t d[HF_DOF];
+        if (hf_chol3_factor(&h, HF_R(0.0), &l) != HF_OK) {
+            return false;
+        }
+        hf_chol3_solve(&l, r, d);
+        const hf_real_t slope = r[0] * d[0] + r[1] * d[1] + r[2] * d[2];
+        hf_real_t t = HF_R(1.0);
+        bool accepted = false;
+        for (uint32_t ls = 0; ls < MP_NEWTON_LS; ++ls) {
+            const hf_real_t yt[HF_DOF] = {y[0] + t * d[0], y[1] + t * d[1], y[2] + t * d[2]};
+            hf_real_t tft[HF_DOF];
+            hf_real_t gt;
+            uint32_t ns;
+            dual_eval(self, yt, astern, tft, NULL, &gt, &ns);
+            if (gt >= g + HF_R(1e-4) * t * slope) {
+                y[0] = yt[0];
+                y[1] = yt[1];
+                y[2] = yt[2];
+                accepted = true;
+                break;
+            }
+            t *= HF_R(0.5);
+        }
+        if (!accepted) {
+            break;
+        }
+    }
+    dual_eval(self, y, astern, tf, NULL, &g, &nsat);
+    return false;
+}
+
 /* One allocation pass for the normalised demand tau_n: closed form, then the rudder procedure
  * and the saturation loop (fix the worst violator at its limit, re-solve the rest). Writes the
  * SI result to pass_f. Returns true when T f = tau_n within MP_FEAS_TOL. */
@@ -638,30 +918,28 @@ static bool run_pass(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], uint32_
         }
         break;
     }
-    /* Compose the SI generalised thrusts. */
-    for (uint32_t j = 0; j < self->T.m; ++j) {
-        self->pass_f[j] = HF_R(0.0);
+    if (compose_and_check(self, tau_n)) {
+        return true;
     }
+    /* The active-set heuristic did not meet tau. Before calling it infeasible, solve the convex
+     * problem exactly (dual Newton) with each main propeller in the half-plane the heuristic
+     * ended in, then in the other one. */
+    bool astern = false;
     for (uint32_t i = 0; i < self->n_thr; ++i) {
-        if (self->mode[i] == MODE_OFF) {
-            continue;
-        }
-        hf_real_t fx;
-        hf_real_t fy;
-        body_force(self, i, &fx, &fy);
-        const uint32_t j = self->T.thr_col[i];
-        self->pass_f[j] = fx * self->f_ref;
-        if (self->T.thr_ncol[i] == 2U) {
-            self->pass_f[j + 1U] = fy * self->f_ref;
+        if (self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER && self->mode[i] == MODE_ASTERN) {
+            astern = true;
         }
     }
-    enforce_limits(self, self->pass_f);
-    hf_real_t ach[HF_DOF];
-    hf_real_t ach_n[HF_DOF];
-    apply_T(self, self->pass_f, ach);
-    to_norm(self, ach, ach_n);
-    const hf_real_t res[HF_DOF] = {ach_n[0] - tau_n[0], ach_n[1] - tau_n[1], ach_n[2] - tau_n[2]};
-    return inf_norm3(res) <= MP_FEAS_TOL * hf_max(HF_R(1.0), inf_norm3(tau_n));
+    for (uint32_t attempt = 0; attempt < 2U; ++attempt) {
+        const bool a = attempt == 0U ? astern : !astern;
+        if (dual_newton(self, tau_n, a, flags, iters) && compose_and_check(self, tau_n)) {
+            return true;
+        }
+        if (!self->has_main) {
+            break;
+        }
+    }
+    return false;
 }
 
 /* Under-actuation (rank < 3): the part of tau the ready thrusters can produce, chosen by the

@@ -31,6 +31,10 @@ extern "C" {
 /// the mode of a main propeller (at most twice each) or fixes one thruster at a limit.
 #define HF_MP_MAX_ITER (3 * HF_MAX_THRUSTERS + 2)
 
+/// Dual Newton iterations of the exact fallback (used only when the active-set pass does not
+/// meet tau: near the capacity boundary, see docs/minpower.md).
+#define HF_MP_NEWTON_ITER 40
+
 /// Bisection steps on the scale of the yielding axis when the demand is infeasible
 /// (resolution 2^-HF_MP_BISECT of that axis' demand).
 #define HF_MP_BISECT 12
@@ -114,12 +118,14 @@ typedef struct {
     hf_real_t f_ref;    ///< force scale, N (largest max_fwd at init)
     hf_real_t l_ref;    ///< moment-arm scale, m (largest |x|, |y|, >= 1)
     hf_mask_t all_mask; ///< thrusters that have columns
+    bool has_main;      ///< at least one main propeller with rudder
 
     /* Factors for the current readiness mask (rebuilt when it or a limit changes). */
     bool valid;
     hf_mask_t ready;
     uint32_t rank;                      ///< numerical rank of T over the ready columns
     hf_real_t winv[HF_MAX_THRUSTERS];   ///< normalised W^-1 per thruster, (max_fwd/f_ref)^2
+    hf_mat3_t minv;                     ///< (T W^-1 T^T)^-1 (or ^+), normalised
     hf_mat3_t mfull;                    ///< normalised T W^-1 T^T over the ready columns
     hf_real_t pinv[HF_MAX_GEN][HF_DOF]; ///< normalised W^-1 T^T (T W^-1 T^T)^-1 (or ^+)
 
@@ -131,6 +137,7 @@ typedef struct {
     hf_mp_col_t cols[HF_MAX_GEN];
     hf_real_t best_f[HF_MAX_GEN]; ///< best feasible pass so far (SI)
     hf_real_t pass_f[HF_MAX_GEN]; ///< result of the current pass (SI)
+    hf_real_t dual_tau[HF_DOF];   ///< demand of the dual Newton fallback (normalised)
 
     hf_minpower_counters_t err;
 } hf_minpower_t;
