@@ -512,12 +512,12 @@ class RunnerImpl
         if (!csv_) {
             return;
         }
-        std::fprintf(csv_, "%.3f,%.6f,%.6f,%.7f,%.6f,%.6f,%.7f,%.4f,%.6f,%.6f,%.6f", t, s.x_m,
+        std::fprintf(csv_, "%.3f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", t, s.x_m,
                      s.y_m, s.psi_rad, s.u_m_s, s.v_m_s, s.r_rad_s, s.z_m, cp[0], cp[1], err);
         for (const double *v : {g.tau_wind, g.tau_current, g.tau_wave, g.tau_thrust}) {
             std::fprintf(csv_, ",%.6g,%.6g,%.6g", v[0], v[1], v[2]);
         }
-        std::fprintf(csv_, ",%.6f,%.6f,%.7f", wm.surge_m, wm.sway_m, wm.yaw_rad);
+        std::fprintf(csv_, ",%.9g,%.9g,%.9g", wm.surge_m, wm.sway_m, wm.yaw_rad);
         for (const double *v : {g.thrust_N, g.angle_rad, g.rpm}) {
             for (size_t i = 0; i < n_; ++i) {
                 std::fprintf(csv_, ",%.6g", v[i]);

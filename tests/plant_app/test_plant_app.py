@@ -205,8 +205,14 @@ def case_lockstep(plant, ck, argv):
     ck(rep.get("setpoint_heading_ok") == "1", "set point heading 180 deg = -pi wrapped")
     ck(rep.get("feedback_failed_thr1") == "1", "thruster_feedback_t shows FAULT_FAILED on index 1")
     col = {name: i for i, name in enumerate(header)}
+    # the controller's 200 kN on No.6 (index 5) drives the plant: its shaft spins up at the
+    # vessel file's 6 rpm/s limit (reaching 200 kN takes longer than this 5 s run)
     thr5 = [r[col["thr5_thrust_N"]] for r in rows]
-    ck(thr5[-1] > 50e3, f"the controller's 200 kN on No.6 drives the plant ({thr5[-1]:.0f} N)")
+    rpm5 = [r[col["thr5_rpm"]] for r in rows]
+    ck(all(thr5[k + 1] > thr5[k] for k in range(len(thr5) - 1)) and thr5[-1] > 10e3,
+       f"No.6 thrust rises under the controller's command ({thr5[-1]:.0f} N at 5 s)")
+    ck(all(0.0 <= rpm5[k] <= 6.0 * 0.5 * k + 1e-6 for k in range(len(rpm5))),
+       "No.6 shaft speed within the 6 rpm/s rate limit")
     f1 = [int(r[col["thr1_faults"]]) for r in rows]
     ck(f1[0] & 1 == 0 and f1[-1] & 1 == 1, "CSV: thruster 1 healthy at start, failed at the end")
     f0 = [int(r[col["thr0_faults"]]) for r in rows]
