@@ -5,6 +5,8 @@
 
 /// Angle span treated as full rotation (no sector limit), rad.
 #define TM_FULL_ROTATION (HF_TWO_PI - HF_R(1e-3))
+/// Relative excess over a rating below which a clamp is rounding and not flagged.
+#define TM_FLAG_SLACK HF_R(1e-5)
 
 static bool cfg_ok(const hf_thruster_cfg_t *th)
 {
@@ -78,12 +80,19 @@ hf_real_t hf_thrmap_thrust_N(hf_real_t speed_rps, hf_real_t k_thrust_N_s2)
 /* Clamp a signed thrust into [-max_rev, max_fwd], flagging. */
 static hf_real_t clamp_thrust(const hf_thruster_cfg_t *cfg, hf_real_t t, uint32_t *flags)
 {
+    /* Always clamp; flag only a real excess, not the rounding of a force exactly at its
+     * rating (hypot of the allocator's components). */
+    const hf_real_t slack = HF_R(1.0) + TM_FLAG_SLACK;
     if (t > cfg->max_fwd_N) {
-        *flags |= HF_TM_FLAG_CLAMPED;
+        if (t > cfg->max_fwd_N * slack) {
+            *flags |= HF_TM_FLAG_CLAMPED;
+        }
         return cfg->max_fwd_N;
     }
     if (t < -cfg->max_rev_N) {
-        *flags |= HF_TM_FLAG_CLAMPED;
+        if (t < -cfg->max_rev_N * slack) {
+            *flags |= HF_TM_FLAG_CLAMPED;
+        }
         return -cfg->max_rev_N;
     }
     return t;
