@@ -8,6 +8,7 @@
 #include "hf_core_json.h"
 #include "hf_geometry.h"
 #include "hf_vessel_load.h"
+#include "hf_walsh.h"
 
 #define RAD2DEG (180.0 / 3.14159265358979323846)
 
@@ -223,6 +224,35 @@ static void json_describe(const char *path, const hf_vessel_t *v, const hf_cfgma
         w[c] = 1.0 / (fwd * fwd);
     }
     hf_json_num_array(&j, w, cm->m);
+    hf_json_end_object(&j);
+
+    /* Walsh structure of T (hf_walsh_init_cfgmat): which Walsh rows, the scalings q_j. */
+    static hf_walsh_t walsh;
+    const hf_status_t ws = hf_walsh_init_cfgmat(&walsh, cm, v, NULL);
+    hf_json_key(&j, "walsh");
+    hf_json_begin_object(&j);
+    hf_json_key(&j, "structured");
+    hf_json_bool(&j, ws == HF_OK);
+    hf_json_key(&j, "status");
+    hf_json_str(&j, hf_status_str(ws));
+    hf_json_key(&j, "rows");
+    hf_json_begin_array(&j);
+    for (uint32_t r = 0; ws == HF_OK && r < walsh.d; ++r) {
+        hf_json_int(&j, walsh.row[r]);
+    }
+    hf_json_end_array(&j);
+    hf_json_key(&j, "q");
+    double q[HF_WALSH_MAX_D];
+    for (uint32_t r = 0; ws == HF_OK && r < walsh.d; ++r) {
+        q[r] = (double)walsh.q[r];
+    }
+    hf_json_num_array(&j, q, ws == HF_OK ? walsh.d : 0U);
+    hf_json_key(&j, "null_rows");
+    hf_json_begin_array(&j);
+    for (uint32_t r = 0; ws == HF_OK && r < walsh.n - walsh.d; ++r) {
+        hf_json_int(&j, walsh.null_row[r]);
+    }
+    hf_json_end_array(&j);
     hf_json_end_object(&j);
 
     hf_json_key(&j, "control");

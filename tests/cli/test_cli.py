@@ -177,10 +177,24 @@ def case_describe_matches_reference():
         check(p2.stdout == p.stdout, "describe output is deterministic")
         top = list(d.keys())
         check(top == ["schema", "file", "vessel", "n_thrusters", "thrusters", "power_groups",
-                      "T", "W", "control", "guidance", "estimator", "depth"],
+                      "T", "W", "walsh", "control", "guidance", "estimator", "depth"],
               f"documented top-level key order: {top}")
+        if name == "rov_ukwial":
+            # T = Q W' with sequency rows 1, 2, 3 (walsh-allocation.md), q = (c, s, a s - b c).
+            c = math.cos(math.pi / 4)
+            w = d["walsh"]
+            check(w["structured"] and w["rows"] == [1, 2, 3] and w["null_rows"] == [0],
+                  f"ROV Walsh structure: {w}")
+            check(rel_close(w["q"], [c, c, 0.5 * c - 0.25 * c], 1e-6), f"q: {w['q']}")
+        else:
+            check(not d["walsh"]["structured"] and d["walsh"]["rows"] == [], "tanker: no Walsh")
     p = run("describe", "--vessel", vessel("rov_ukwial"), expect_rc=0)
     check("H1 fwd stbd:axial" in p.stdout, "text output lists the columns")
+    # Every shipped vessel file loads.
+    vdir = os.path.join(ARGS.src, "config", "vessels")
+    for f in sorted(os.listdir(vdir)):
+        if f.endswith(".toml"):
+            run("describe", "--vessel", os.path.join(vdir, f), "--json", expect_rc=0)
 
 
 def alloc_json(name, tau, *extra):
