@@ -58,27 +58,55 @@ hf_status_t hf_walsh_matrix(uint32_t log2n, int8_t w[HF_WALSH_MAX_N][HF_WALSH_MA
 
 /* ---- fast Walsh-Hadamard transforms (in place, natural/Sylvester order) ------------------- */
 
-/* v <- H_n v: n log2 n additions/subtractions, no multiplies. */
+/* v <- H_n v: n log2 n additions/subtractions, no multiplies. H_{2^p} is the Kronecker
+ * product of p copies of H_2, so the stages (one per index bit) can be grouped freely:
+ * radix-4 blocks (H_4 on two index bits) give straight-line code for n = 4, 8, 16. */
+static inline void fwht4_s(hf_real_t *v, uint32_t st)
+{
+    const hf_real_t a = v[0] + v[st];
+    const hf_real_t b = v[0] - v[st];
+    const hf_real_t c = v[2U * st] + v[3U * st];
+    const hf_real_t e = v[2U * st] - v[3U * st];
+    v[0] = a + c;
+    v[st] = b + e;
+    v[2U * st] = a - c;
+    v[3U * st] = b - e;
+}
+
 static void fwht_real(hf_real_t *v, uint32_t n)
 {
-    if (n == 4U) { /* unrolled: the common ROV case */
-        const hf_real_t a = v[0] + v[1];
-        const hf_real_t b = v[0] - v[1];
-        const hf_real_t c = v[2] + v[3];
-        const hf_real_t e = v[2] - v[3];
-        v[0] = a + c;
-        v[1] = b + e;
-        v[2] = a - c;
-        v[3] = b - e;
+    switch (n) {
+    case 4U:
+        fwht4_s(v, 1U);
         return;
+    case 8U:
+        fwht4_s(v, 1U);
+        fwht4_s(v + 4, 1U);
+        for (uint32_t j = 0; j < 4U; ++j) {
+            const hf_real_t a = v[j];
+            const hf_real_t b = v[j + 4U];
+            v[j] = a + b;
+            v[j + 4U] = a - b;
+        }
+        return;
+    case 16U:
+        for (uint32_t b = 0; b < 16U; b += 4U) {
+            fwht4_s(v + b, 1U);
+        }
+        for (uint32_t j = 0; j < 4U; ++j) {
+            fwht4_s(v + j, 4U);
+        }
+        return;
+    default:
+        break;
     }
     for (uint32_t len = 1U; len < n; len <<= 1) {
         for (uint32_t i = 0; i < n; i += len << 1) {
-            for (uint32_t j = i; j < i + len; ++j) {
-                const hf_real_t a = v[j];
-                const hf_real_t b = v[j + len];
-                v[j] = a + b;
-                v[j + len] = a - b;
+            for (uint32_t k = i; k < i + len; ++k) {
+                const hf_real_t a = v[k];
+                const hf_real_t b = v[k + len];
+                v[k] = a + b;
+                v[k + len] = a - b;
             }
         }
     }
@@ -123,6 +151,50 @@ static void fwht_i64(int64_t *v, uint32_t n)
                 v[j + len] = a - b;
             }
         }
+    }
+}
+
+/* Zero the first n entries. The constant-size cases become inline stores instead of a
+ * library memset call (which costs more than the whole n = 4 allocation). */
+static inline void zero_real(hf_real_t *v, uint32_t n)
+{
+    switch (n) {
+    case 4U:
+        for (uint32_t i = 0; i < 4U; ++i) {
+            v[i] = HF_R(0.0);
+        }
+        return;
+    case 8U:
+        for (uint32_t i = 0; i < 8U; ++i) {
+            v[i] = HF_R(0.0);
+        }
+        return;
+    default:
+        for (uint32_t i = 0; i < n; ++i) {
+            v[i] = HF_R(0.0);
+        }
+        return;
+    }
+}
+
+static inline void zero_i32(int32_t *v, uint32_t n)
+{
+    switch (n) {
+    case 4U:
+        for (uint32_t i = 0; i < 4U; ++i) {
+            v[i] = 0;
+        }
+        return;
+    case 8U:
+        for (uint32_t i = 0; i < 8U; ++i) {
+            v[i] = 0;
+        }
+        return;
+    default:
+        for (uint32_t i = 0; i < n; ++i) {
+            v[i] = 0;
+        }
+        return;
     }
 }
 
@@ -606,22 +678,36 @@ hf_status_t hf_walsh_set_failed(hf_walsh_t *self, hf_mask_t failed)
 
 /* ---- real-valued allocation --------------------------------------------------------------- */
 
-/* General n: f = H v, v[had_j] = tau_j / (n q_j), zero elsewhere (eq. 13). Kept out of line
- * so that the n = 4 path below does not pay for its register saves. */
+/* General n: f = H v, v[had_j] = tau_j / (n q_j), zero elsewhere (eq. 13). Instantiated
+ * below with constant n so that the zeroing and the transform are straight-line code. */
+static inline void alloc_nominal_n(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f,
+                                   uint32_t n)
+{
+    zero_real(f, n);
+    for (uint32_t j = 0; j < self->d; ++j) {
+        f[self->had[j]] = tau[j] * self->s[j];
+    }
+    fwht_real(f, n);
+}
+
+/* Kept out of line so that the n = 4 path below does not pay for its register saves. */
 #if defined(__GNUC__)
 __attribute__((noinline))
 #endif
 static void
 alloc_nominal_general(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
 {
-    const uint32_t n = self->n;
-    for (uint32_t i = 0; i < n; ++i) {
-        f[i] = HF_R(0.0);
+    switch (self->n) {
+    case 8U:
+        alloc_nominal_n(self, tau, f, 8U);
+        return;
+    case 16U:
+        alloc_nominal_n(self, tau, f, 16U);
+        return;
+    default:
+        alloc_nominal_n(self, tau, f, self->n);
+        return;
     }
-    for (uint32_t j = 0; j < self->d; ++j) {
-        f[self->had[j]] = tau[j] * self->s[j];
-    }
-    fwht_real(f, n);
 }
 
 void hf_walsh_alloc_nominal(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
@@ -648,19 +734,27 @@ void hf_walsh_alloc_nominal(const hf_walsh_t *self, const hf_real_t *tau, hf_rea
     f[3] = b - e;
 }
 
-void hf_walsh_alloc(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
+/* NULLSPACE and FALLBACK modes, out of line so the nominal dispatch stays a tail call. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static void
+alloc_with_failures(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
 {
     const uint32_t n = self->n;
     const uint32_t d = self->d;
-    switch (self->mode) {
-    case HF_WALSH_MODE_NULLSPACE:
+    if (self->mode == HF_WALSH_MODE_NULLSPACE) {
         /* f = f* + W_N^T lambda = H v with v[had_j] = tau_j s_j and v[null_had_r] = lambda_r
          * = (L tau)_r (eq. 14-16): one transform for both terms. */
-        for (uint32_t i = 0; i < n; ++i) {
-            f[i] = HF_R(0.0);
-        }
-        for (uint32_t j = 0; j < d; ++j) {
-            f[self->had[j]] = tau[j] * self->s[j];
+        if (n == 4U) {
+            for (uint32_t h = 0; h < 4U; ++h) {
+                f[h] = tau[self->perm_idx[h]] * self->perm_s[h];
+            }
+        } else {
+            zero_real(f, n);
+            for (uint32_t j = 0; j < d; ++j) {
+                f[self->had[j]] = tau[j] * self->s[j];
+            }
         }
         for (uint32_t r = 0; r < n - d; ++r) {
             hf_real_t acc = HF_R(0.0);
@@ -670,12 +764,8 @@ void hf_walsh_alloc(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
             f[self->null_had[r]] = acc;
         }
         fwht_real(f, n);
-        /* In exact arithmetic f_k = 0 already; make it exact. */
-        for (uint32_t l = 0; l < self->n_failed; ++l) {
-            f[self->failed_idx[l]] = HF_R(0.0);
-        }
-        return;
-    case HF_WALSH_MODE_FALLBACK:
+    } else {
+        /* FALLBACK: prioritised least squares, f = K tau. */
         for (uint32_t i = 0; i < n; ++i) {
             hf_real_t acc = HF_R(0.0);
             for (uint32_t j = 0; j < d; ++j) {
@@ -683,15 +773,21 @@ void hf_walsh_alloc(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
             }
             f[i] = acc;
         }
-        for (uint32_t l = 0; l < self->n_failed; ++l) {
-            f[self->failed_idx[l]] = HF_R(0.0);
-        }
-        return;
-    case HF_WALSH_MODE_NOMINAL:
-    default:
+    }
+    /* In exact arithmetic f_k = 0 already (NULLSPACE) or by construction of K; make it
+     * exact whatever the rounding. */
+    for (uint32_t l = 0; l < self->n_failed; ++l) {
+        f[self->failed_idx[l]] = HF_R(0.0);
+    }
+}
+
+void hf_walsh_alloc(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
+{
+    if (self->mode == HF_WALSH_MODE_NOMINAL) {
         hf_walsh_alloc_nominal(self, tau, f);
         return;
     }
+    alloc_with_failures(self, tau, f);
 }
 
 static void achieved_tau(const hf_walsh_t *self, const hf_real_t *f, hf_real_t *tau)
@@ -816,9 +912,7 @@ static void alloc_q31_core(const hf_walsh_t *self, const q31_t *tau_q, int32_t *
     /* v[had_j] = sign(q_j) tau_q_j in Q(31-g) (rounded shift by the g guard bits): with
      * cap_j = n |q_j| f_full the scalings 1/(n q_j) of eq. 13 reduce to the sign. Since
      * 2^g > 2d, sum |v| < 2^31 even with the failure term below. */
-    for (uint32_t i = 0; i < n; ++i) {
-        v[i] = 0;
-    }
+    zero_i32(v, n);
     int32_t lambda = 0;
     for (uint32_t j = 0; j < d; ++j) {
         const int32_t u = cond_neg((int32_t)hf_rshr64((int64_t)tau_q[j], g), self->fixed.neg[j]);
