@@ -21,12 +21,12 @@ typedef enum { HF_COL_AXIAL = 0, HF_COL_FX = 1, HF_COL_FY = 2 } hf_col_kind_t;
 
 /// Configuration matrix and the column <-> thruster maps.
 typedef struct {
-    uint32_t m;                          ///< number of columns (generalised thrusts)
-    hf_real_t t[HF_DOF][HF_MAX_GEN];     ///< T, row-major, columns 0..m-1 valid
-    uint8_t col_thr[HF_MAX_GEN];         ///< column -> thruster index (into hf_vessel_t.thr)
-    uint8_t col_kind[HF_MAX_GEN];        ///< column -> hf_col_kind_t
-    uint8_t thr_col[HF_MAX_THRUSTERS];   ///< thruster -> first column (valid if thr_ncol > 0)
-    uint8_t thr_ncol[HF_MAX_THRUSTERS];  ///< thruster -> 0, 1 or 2 columns
+    uint32_t m;                         ///< number of columns (generalised thrusts)
+    hf_real_t t[HF_DOF][HF_MAX_GEN];    ///< T, row-major, columns 0..m-1 valid
+    uint8_t col_thr[HF_MAX_GEN];        ///< column -> thruster index (into hf_vessel_t.thr)
+    uint8_t col_kind[HF_MAX_GEN];       ///< column -> hf_col_kind_t
+    uint8_t thr_col[HF_MAX_THRUSTERS];  ///< thruster -> first column (valid if thr_ncol > 0)
+    uint8_t thr_ncol[HF_MAX_THRUSTERS]; ///< thruster -> 0, 1 or 2 columns
 } hf_cfgmat_t;
 
 /// Build T from the vessel. Returns HF_E_ARG on NULL or a non-finite geometry value,

@@ -7,35 +7,92 @@
 #include <math.h>
 #include "hf_types.h"
 
-#define HF_PI HF_R(3.14159265358979323846)
+#define HF_PI     HF_R(3.14159265358979323846)
 #define HF_TWO_PI HF_R(6.28318530717958647692)
 
 #if HF_REAL_IS_FLOAT
-static inline hf_real_t hf_sqrt(hf_real_t x) { return sqrtf(x); }
-static inline hf_real_t hf_fabs(hf_real_t x) { return fabsf(x); }
-static inline hf_real_t hf_sin(hf_real_t x) { return sinf(x); }
-static inline hf_real_t hf_cos(hf_real_t x) { return cosf(x); }
-static inline hf_real_t hf_atan2(hf_real_t y, hf_real_t x) { return atan2f(y, x); }
-static inline hf_real_t hf_floor(hf_real_t x) { return floorf(x); }
-static inline hf_real_t hf_exp(hf_real_t x) { return expf(x); }
-static inline hf_real_t hf_fmod(hf_real_t x, hf_real_t y) { return fmodf(x, y); }
+static inline hf_real_t hf_sqrt(hf_real_t x)
+{
+    return sqrtf(x);
+}
+static inline hf_real_t hf_fabs(hf_real_t x)
+{
+    return fabsf(x);
+}
+static inline hf_real_t hf_sin(hf_real_t x)
+{
+    return sinf(x);
+}
+static inline hf_real_t hf_cos(hf_real_t x)
+{
+    return cosf(x);
+}
+static inline hf_real_t hf_atan2(hf_real_t y, hf_real_t x)
+{
+    return atan2f(y, x);
+}
+static inline hf_real_t hf_floor(hf_real_t x)
+{
+    return floorf(x);
+}
+static inline hf_real_t hf_exp(hf_real_t x)
+{
+    return expf(x);
+}
+static inline hf_real_t hf_fmod(hf_real_t x, hf_real_t y)
+{
+    return fmodf(x, y);
+}
 #else
-static inline hf_real_t hf_sqrt(hf_real_t x) { return sqrt(x); }
-static inline hf_real_t hf_fabs(hf_real_t x) { return fabs(x); }
-static inline hf_real_t hf_sin(hf_real_t x) { return sin(x); }
-static inline hf_real_t hf_cos(hf_real_t x) { return cos(x); }
-static inline hf_real_t hf_atan2(hf_real_t y, hf_real_t x) { return atan2(y, x); }
-static inline hf_real_t hf_floor(hf_real_t x) { return floor(x); }
-static inline hf_real_t hf_exp(hf_real_t x) { return exp(x); }
-static inline hf_real_t hf_fmod(hf_real_t x, hf_real_t y) { return fmod(x, y); }
+static inline hf_real_t hf_sqrt(hf_real_t x)
+{
+    return sqrt(x);
+}
+static inline hf_real_t hf_fabs(hf_real_t x)
+{
+    return fabs(x);
+}
+static inline hf_real_t hf_sin(hf_real_t x)
+{
+    return sin(x);
+}
+static inline hf_real_t hf_cos(hf_real_t x)
+{
+    return cos(x);
+}
+static inline hf_real_t hf_atan2(hf_real_t y, hf_real_t x)
+{
+    return atan2(y, x);
+}
+static inline hf_real_t hf_floor(hf_real_t x)
+{
+    return floor(x);
+}
+static inline hf_real_t hf_exp(hf_real_t x)
+{
+    return exp(x);
+}
+static inline hf_real_t hf_fmod(hf_real_t x, hf_real_t y)
+{
+    return fmod(x, y);
+}
 #endif
 
 /// True when x is neither NaN nor infinite. Works under -ffast-math-free builds only (the core
 /// is never built with -ffinite-math-only).
-static inline bool hf_isfinite(hf_real_t x) { return isfinite(x) != 0; }
+static inline bool hf_isfinite(hf_real_t x)
+{
+    return isfinite(x) != 0;
+}
 
-static inline hf_real_t hf_min(hf_real_t a, hf_real_t b) { return a < b ? a : b; }
-static inline hf_real_t hf_max(hf_real_t a, hf_real_t b) { return a > b ? a : b; }
+static inline hf_real_t hf_min(hf_real_t a, hf_real_t b)
+{
+    return a < b ? a : b;
+}
+static inline hf_real_t hf_max(hf_real_t a, hf_real_t b)
+{
+    return a > b ? a : b;
+}
 
 /// Clamp x into [lo, hi]; a NaN x gives lo (so a NaN never passes through a clamp).
 static inline hf_real_t hf_clamp(hf_real_t x, hf_real_t lo, hf_real_t hi)

@@ -27,7 +27,7 @@ typedef float hf_real_t;
 #else
 /// The core's real type: double (host default).
 typedef double hf_real_t;
-#define HF_R(x) (x)
+#define HF_R(x)     (x)
 #define HF_REAL_EPS (2.220446049250313e-16)
 #endif
 
