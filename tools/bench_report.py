@@ -3,7 +3,7 @@
 
 For each case (protocol: tests/bench/README.md):
   check    prog --check NAME                       -> ok / FAIL + note
-  ns/call  prog --case NAME --auto --budget-ms B   -> median of 11 batches, CLOCK_MONOTONIC;
+  ns/call  prog --case NAME --auto --budget-ms B   -> median of 51 batches, CLOCK_MONOTONIC;
            repeated --repeat times (default 3, spread over the run), the lowest median kept
            (other work on the machine only ever adds time)
   Ir/call  valgrind --tool=callgrind prog --case NAME --iters N, at N1 and N2 = 2 N1:
@@ -268,7 +268,7 @@ def main():
                f"{len(cases)} cases; {time.time() - t_start:.0f} s on {host.nodename} "
                f"({host.machine}, {os.cpu_count()} CPUs)")
     legend = ("Ir/call: instructions per call from callgrind, (Ir(N2) - Ir(N1)) / (N2 - N1); "
-              f"ns/call: median of 11 batches, CLOCK_MONOTONIC, lowest of {a.repeat} runs, "
+              f"ns/call: median of 51 batches, CLOCK_MONOTONIC, lowest of {a.repeat} runs, "
               "Release build. Both net of the "
               "program's `.nop` row (harness overhead). Ratios are case / baseline; "
               "\"faster\" targets need baseline / case >= x on their metric.")

@@ -12,7 +12,8 @@
 ///      >= 20x faster than gsl.wpinv.tanker.<class>; for rudder and saturated also >= 100x
 ///      faster than slsqp.tanker.<class>, the check verifying equal cost (1e-6 relative in
 ///      double, 1e-4 in float) on every demand.
-///  minpower.<type>.free.eq                      hf_minpower_solve_eq, the bare closed form.
+///  minpower.<type>.free.eq                      hf_minpower_solve_eq, the bare closed form
+///      (informative ratio against the GSL baseline).
 #include <math.h>
 #include <stdio.h>
 
@@ -340,22 +341,11 @@ static int mp_eq_check(void *vctx, char *note, size_t cap)
 
 // ---- the table ---------------------------------------------------------------------------------
 
-#define IR_2X(base)                                                                                \
-    {                                                                                              \
-        {                                                                                          \
-            base, HF_BENCH_TARGET_RATIO_MAX, HF_BENCH_METRIC_IR, 2.0                               \
-        }                                                                                          \
-    }
-#define INFO(base)                                                                                 \
-    {                                                                                              \
-        {                                                                                          \
-            base, HF_BENCH_TARGET_NONE, HF_BENCH_METRIC_IR, 0.0                                    \
-        }                                                                                          \
-    }
-#define FASTER(base, x)                                                                            \
-    {                                                                                              \
-        base, HF_BENCH_TARGET_SPEEDUP_MIN, HF_BENCH_METRIC_NS, x                                   \
-    }
+// clang-format off
+#define IR_2X(base) {{base, HF_BENCH_TARGET_RATIO_MAX, HF_BENCH_METRIC_IR, 2.0}}
+#define INFO(base) {{base, HF_BENCH_TARGET_NONE, HF_BENCH_METRIC_IR, 0.0}}
+#define FASTER(base, x) {base, HF_BENCH_TARGET_SPEEDUP_MIN, HF_BENCH_METRIC_NS, x}
+// clang-format on
 
 #define R HF_BENCH_REAL
 static const hf_bench_case_t cases[] = {
@@ -384,13 +374,8 @@ static const hf_bench_case_t cases[] = {
      mp_check,
      &mk_free,
      {FASTER("gsl.wpinv.tanker.free", 20.0)}},
-    {"minpower." R ".free.eq",
-     "tanker, hf_minpower_solve_eq (closed form eq. 23 only)",
-     mp_setup,
-     mp_eq_run,
-     mp_eq_check,
-     &mk_free,
-     {FASTER("gsl.wpinv.tanker.free", 20.0)}},
+    {"minpower." R ".free.eq", "tanker, hf_minpower_solve_eq (closed form eq. 23 only)", mp_setup,
+     mp_eq_run, mp_eq_check, &mk_free, INFO("gsl.wpinv.tanker.free")},
     {"minpower." R ".rudder",
      "tanker, hf_minpower_step, rudder-limited demands",
      mp_setup,

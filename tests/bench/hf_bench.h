@@ -91,7 +91,7 @@ typedef struct {
 /// Calls before timing (fixed, independent of N, so callgrind differences cancel it).
 #define HF_BENCH_WARMUP 64u
 /// Timed batches per run (fixed, see HF_BENCH_WARMUP); the median batch is reported.
-#define HF_BENCH_BATCHES 11u
+#define HF_BENCH_BATCHES 51u
 
 /// Sink that the compiler cannot remove: run() functions store one result value here so the
 /// computation cannot be optimised away.
