@@ -72,8 +72,9 @@ typedef enum {
     /// Clamp each thrust to [-max_rev, max_fwd] independently. Achieved tau = T f_clamped
     /// differs from the demand in magnitude and direction. Default.
     HF_WALSH_SAT_CLAMP = 0,
-    /// Scale the whole thrust vector by the largest s in (0, 1] that keeps every thrust in its
-    /// limits: achieved tau = s * tau_alloc keeps the direction of the (allocated) demand.
+    /// Scale the whole thrust vector by the largest s in [0, 1] that keeps every thrust in its
+    /// limits: achieved tau = s * tau_alloc keeps the direction of the (allocated) demand. A
+    /// thruster with max_rev_N = 0 asked for reverse thrust gives s = 0 (use CLAMP then).
     HF_WALSH_SAT_SCALE = 1
 } hf_walsh_sat_mode_t;
 
@@ -105,8 +106,8 @@ typedef struct {
     hf_real_t f_N[HF_WALSH_MAX_N];          ///< thrust commands, N; [0, n) valid, always finite
                                             ///< and within [-max_rev, max_fwd]; failed = 0.0
     hf_real_t tau_achieved[HF_WALSH_MAX_D]; ///< T f_N (after limits), units of T's rows
-    hf_mask_t saturated;                    ///< bit i: thrust i hit a limit (clamped / bounded
-                                            ///< the scale factor)
+    hf_mask_t saturated;                    ///< bit i: thrust i exceeded its limit (CLAMP:
+                                            ///< clamped; SCALE: before scaling)
     hf_real_t scale;                        ///< SAT_SCALE: factor applied (1 = none); CLAMP: 1
     /// HF_OK; HF_E_UNDERACTUATED when the fallback is in use (tau_achieved is the prioritised
     /// least-squares tau, not the demand); HF_E_ARG when tau had a NaN/Inf (all f_N = 0).
