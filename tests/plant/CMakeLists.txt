@@ -1,0 +1,16 @@
+# Plant physics tests (GoogleTest): every tests/plant/test_*.cpp is one executable, its tests
+# discovered individually (ctest -R plant).
+if(NOT TARGET hf_plant_model)
+  return()
+endif()
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB HF_PLANT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${HF_PLANT_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE hf_plant_model GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  hf_target_warnings(${name})
+  gtest_discover_tests(${name} TEST_PREFIX "plant." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endforeach()

@@ -1,0 +1,467 @@
+// Hull physics: cross-flow integrals, free decay, drift in a current, wind loads, RK4 order,
+// rotation invariance, ROV top speeds. References: numerical quadrature done here, analytic
+// invariants, the vessel file's own coefficients (data, not code).
+#include "hfplant/hull.hpp"
+#include "hfplant/plant.hpp"
+#include "hfplant/vessel_data.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+using namespace hfplant;
+
+namespace
+{
+constexpr double kPi = 3.14159265358979323846;
+const std::string kTanker = std::string(HF_SOURCE_DIR) + "/config/vessels/shuttle_tanker.toml";
+const std::string kRov = std::string(HF_SOURCE_DIR) + "/config/vessels/rov_ukwial.toml";
+
+const VesselData &tanker_data()
+{
+    static const VesselData d = load_vessel_data(kTanker);
+    return d;
+}
+const VesselData &rov_data()
+{
+    static const VesselData d = load_vessel_data(kRov);
+    return d;
+}
+
+// composite Simpson with many panels, independent of the library's piecewise Gauss rule
+template <typename F> double simpson(F f, double a, double b, int n = 200000)
+{
+    const double h = (b - a) / n;
+    double s = f(a) + f(b);
+    for (int i = 1; i < n; ++i) {
+        s += f(a + i * h) * ((i % 2) ? 4.0 : 2.0);
+    }
+    return s * h / 3.0;
+}
+
+Plant make(const VesselData &d, const Environment &e, double dt = 0.05)
+{
+    Options o;
+    o.internal_dt_s = dt;
+    o.sensor_noise = false;
+    return Plant(d, e, o);
+}
+
+void set(Plant &p, double x, double y, double psi, double u, double v, double r, double w = 0.0)
+{
+    State s;
+    s.x_m = x;
+    s.y_m = y;
+    s.psi_rad = psi;
+    s.u_m_s = u;
+    s.v_m_s = v;
+    s.r_rad_s = r;
+    s.w_m_s = w;
+    p.set_state(s);
+}
+} // namespace
+
+TEST(plant_hull, test_crossflow__integrals_match_numerical_quadrature)
+{
+    std::mt19937_64 g(1);
+    std::uniform_real_distribution<double> uv(-2.0, 2.0), ur(-0.02, 0.02);
+    const double L = 278.0;
+    int inside = 0;
+    for (int k = 0; k < 60; ++k) {
+        const double v = uv(g), r = (k % 10 == 0) ? 0.0 : ur(g);
+        double i2, i6;
+        crossflow_integrals(v, r, L, i2, i6);
+        auto f2 = [&](double x) { return (v + x * r) * std::fabs(v + x * r) - v * std::fabs(v); };
+        auto f6 = [&](double x) { return x * f2(x); };
+        const double r2 = simpson(f2, -L / 2, L / 2), r6 = simpson(f6, -L / 2, L / 2);
+        const double s2 = std::fabs(v) * std::fabs(v) * L + std::fabs(r) * L * L * std::fabs(v) +
+                          r * r * L * L * L;
+        EXPECT_NEAR(i2, r2, 1e-9 * s2) << "v=" << v << " r=" << r;
+        EXPECT_NEAR(i6, r6, 1e-9 * s2 * L) << "v=" << v << " r=" << r;
+        if (r != 0.0 && std::fabs(v / r) < L / 2) {
+            ++inside;
+        }
+    }
+    EXPECT_GT(inside, 10); // the sign change inside the hull was exercised
+}
+
+TEST(plant_hull, test_crossflow__pure_yaw_closed_form)
+{
+    // v = 0: I2 = 0 by symmetry, I6 = r|r| int x^3 sign = r|r| L^4 / 32
+    double i2, i6;
+    crossflow_integrals(0.0, 0.01, 278.0, i2, i6);
+    EXPECT_NEAR(i2, 0.0, 1e-9);
+    EXPECT_NEAR(i6, 1e-4 * std::pow(278.0, 4) / 32.0, 1e-9 * std::pow(278.0, 4));
+}
+
+namespace
+{
+// kinetic energy 1/2 nu^T M nu plus, for the ROV, the potential of the net buoyancy (a
+// constant upward force B does work -B dz: U = B z with z down)
+double energy(const Plant &p)
+{
+    const State s = p.state();
+    StateVec x{s.x_m, s.y_m, s.z_m, s.psi_rad, s.u_m_s, s.v_m_s, s.w_m_s, s.r_rad_s};
+    if (p.vessel().kind == VesselKind::Tanker3) {
+        return TankerModel(p.vessel().tanker).kinetic_energy(x);
+    }
+    return RovModel(p.vessel().rov).kinetic_energy(x) + p.vessel().rov.net_buoyancy_N * s.z_m;
+}
+} // namespace
+
+TEST(plant_hull, test_free_decay__tanker_energy_never_increases)
+{
+    std::mt19937_64 g(3);
+    std::uniform_real_distribution<double> uu(-2.0, 2.0), rr(-0.01, 0.01);
+    for (int k = 0; k < 8; ++k) {
+        Plant p = make(tanker_data(), Environment(), 0.5);
+        set(p, 0, 0, 0.3 * k, uu(g), 0.5 * uu(g), rr(g));
+        double e0 = energy(p), e = e0;
+        for (int i = 0; i < 4000; ++i) {
+            p.step(0.5);
+            const double en = energy(p);
+            ASSERT_LE(en, e * (1.0 + 1e-12) + 1e-9) << "case " << k << " step " << i;
+            e = en;
+        }
+        EXPECT_LT(e, 0.05 * e0);
+    }
+}
+
+TEST(plant_hull, test_free_decay__rov_energy_never_increases)
+{
+    std::mt19937_64 g(4);
+    std::uniform_real_distribution<double> uu(-1.2, 1.2), rr(-1.0, 1.0);
+    for (int k = 0; k < 8; ++k) {
+        Plant p = make(rov_data(), Environment(), 0.02);
+        set(p, 0, 0, 0.0, uu(g), 0.5 * uu(g), rr(g), 0.3 * uu(g));
+        const double e0 = energy(p);
+        double e = e0;
+        for (int i = 0; i < 2000; ++i) {
+            p.step(0.02);
+            const double en = energy(p);
+            ASSERT_LE(en, e + 1e-12 * (std::fabs(e) + 1.0)) << "case " << k << " step " << i;
+            e = en;
+        }
+        // the kinetic part has decayed; the buoyancy keeps lifting it at its terminal heave
+        // speed, so the total keeps falling
+        EXPECT_LT(e, 0.5 * e0);
+    }
+}
+
+TEST(plant_hull, test_current__tanker_drifts_to_the_current_velocity)
+{
+    for (double from_deg : {0.0, 35.0, 90.0, 200.0}) {
+        Environment e;
+        e.current_speed_m_s = 1.1;
+        e.current_from_rad = from_deg * kPi / 180.0;
+        Plant p = make(tanker_data(), e, 0.5);
+        for (int i = 0; i < 4000; ++i) {
+            p.step(1.0);
+        }
+        const State s = p.state();
+        // velocity over ground in NED; the current goes to from + 180 deg
+        const double vn = std::cos(s.psi_rad) * s.u_m_s - std::sin(s.psi_rad) * s.v_m_s;
+        const double ve = std::sin(s.psi_rad) * s.u_m_s + std::cos(s.psi_rad) * s.v_m_s;
+        const double to = e.current_from_rad + kPi;
+        EXPECT_NEAR(vn, 1.1 * std::cos(to), 0.011) << from_deg;
+        EXPECT_NEAR(ve, 1.1 * std::sin(to), 0.011) << from_deg;
+    }
+}
+
+TEST(plant_hull, test_current__rov_drifts_to_the_current_velocity)
+{
+    Environment e;
+    e.current_speed_m_s = 0.3;
+    e.current_from_rad = 135.0 * kPi / 180.0;
+    Plant p = make(rov_data(), e, 0.02);
+    for (int i = 0; i < 6000; ++i) {
+        p.step(0.1);
+    }
+    const State s = p.state();
+    const double vn = std::cos(s.psi_rad) * s.u_m_s - std::sin(s.psi_rad) * s.v_m_s;
+    const double ve = std::sin(s.psi_rad) * s.u_m_s + std::cos(s.psi_rad) * s.v_m_s;
+    // from 135 deg (south-east) -> going to the north-west
+    EXPECT_NEAR(vn, 0.3 * std::cos(-kPi / 4), 0.003);
+    EXPECT_NEAR(ve, 0.3 * std::sin(-kPi / 4), 0.003);
+}
+
+TEST(plant_hull, test_wind__head_and_beam_sign_and_magnitude)
+{
+    const TankerParams &tp = tanker_data().tanker;
+    const double V = 21.0, q = 0.5 * tp.rho_air_kg_m3 * V * V;
+    for (double heading_deg : {0.0, 90.0, -135.0}) {
+        const double psi = heading_deg * kPi / 180.0;
+        {
+            // head wind: from the direction the bow points
+            Environment e;
+            e.wind_speed_m_s = V;
+            e.wind_from_rad = psi;
+            Plant p = make(tanker_data(), e);
+            set(p, 0, 0, psi, 0, 0, 0);
+            const Force4 f = p.loads().wind;
+            EXPECT_NEAR(f[0], -q * tp.wind_af_m2 * tp.wind.cx.front(), 1e-6 * std::fabs(f[0]));
+            EXPECT_LT(f[0], -1e5); // ~0.24 MN aft
+            EXPECT_NEAR(f[1], 0.0, 1e-6 * std::fabs(f[0]));
+            EXPECT_NEAR(f[3], 0.0, 1e-6 * std::fabs(f[0]) * tp.length_m);
+        }
+        {
+            // beam wind from starboard: pushes to port (-y) with 1/2 rho V^2 A_s C_Y(90)
+            Environment e;
+            e.wind_speed_m_s = V;
+            e.wind_from_rad = psi + kPi / 2;
+            Plant p = make(tanker_data(), e);
+            set(p, 0, 0, psi, 0, 0, 0);
+            const Force4 f = p.loads().wind;
+            double cx, cy, cn;
+            tp.wind.eval(kPi / 2, cx, cy, cn);
+            EXPECT_NEAR(f[1], -q * tp.wind_as_m2 * cy, 1e-6 * std::fabs(f[1]));
+            EXPECT_LT(f[1], -4e5);
+            EXPECT_LT(std::fabs(f[0]), 0.05 * std::fabs(f[1]));
+        }
+    }
+}
+
+TEST(plant_hull, test_wind__load_pushes_the_free_vessel_downwind)
+{
+    Environment e;
+    e.wind_speed_m_s = 21.0;
+    e.wind_from_rad = kPi / 2; // from the east
+    Plant p = make(tanker_data(), e, 0.5);
+    for (int i = 0; i < 600; ++i) {
+        p.step(1.0);
+    }
+    const State s = p.state();
+    EXPECT_LT(s.y_m, -10.0); // moved west
+}
+
+namespace
+{
+double rk4_error(const VesselData &d, const Environment &e, double h, double T, const StateVec &x0,
+                 const StateVec &ref)
+{
+    Plant p = make(d, e, h);
+    set(p, x0[0], x0[1], x0[3], x0[4], x0[5], x0[7], x0[6]);
+    const int n = static_cast<int>(std::lround(T / h));
+    for (int i = 0; i < n; ++i) {
+        p.step(h);
+    }
+    const State s = p.state();
+    const double err[] = {s.x_m - ref[0],   s.y_m - ref[1],   s.psi_rad - ref[3], s.u_m_s - ref[4],
+                          s.v_m_s - ref[5], s.w_m_s - ref[6], s.r_rad_s - ref[7]};
+    double m = 0.0;
+    for (double v : err) {
+        m = std::max(m, std::fabs(v));
+    }
+    return m;
+}
+
+StateVec solve_ref(const VesselData &d, const Environment &e, double h, double T,
+                   const StateVec &x0)
+{
+    Plant p = make(d, e, h);
+    set(p, x0[0], x0[1], x0[3], x0[4], x0[5], x0[7], x0[6]);
+    const int n = static_cast<int>(std::lround(T / h));
+    for (int i = 0; i < n; ++i) {
+        p.step(h);
+    }
+    const State s = p.state();
+    return {s.x_m, s.y_m, s.z_m, s.psi_rad, s.u_m_s, s.v_m_s, s.w_m_s, s.r_rad_s};
+}
+} // namespace
+
+TEST(plant_hull, test_rk4__tanker_error_falls_with_fourth_power_of_step)
+{
+    // The coefficient tables are piecewise linear in the angle of attack: a node crossed inside
+    // a step costs the method its order. Use the file's hull with 3-node tables (nodes at 0, 90
+    // and 180 deg) and keep both angles of attack inside (0, 90) deg for the whole run.
+    VesselData d = tanker_data();
+    for (CoeffTable *t : {&d.tanker.current, &d.tanker.wind}) {
+        t->gamma_rad = {0.0, kPi / 2, kPi};
+        t->cx = {t == &d.tanker.wind ? 0.9 : 0.1, 0.0, t == &d.tanker.wind ? -0.9 : -0.1};
+        t->cy = {0.0, t == &d.tanker.wind ? 0.7 : 0.65, 0.0};
+        t->cn = {0.0, -0.02, 0.0};
+    }
+    Environment e;
+    e.current_speed_m_s = 1.1;
+    e.current_from_rad = 15.0 * kPi / 180.0;
+    e.wind_speed_m_s = 21.0;
+    e.wind_from_rad = 14.0 * kPi / 180.0;
+    const StateVec x0{0, 0, 0, 0, 0.3, 0.05, 0, 0.0005};
+    const double T = 120.0;
+    const StateVec ref = solve_ref(d, e, 0.0625, T, x0);
+    const double e1 = rk4_error(d, e, 1.0, T, x0, ref);
+    const double e2 = rk4_error(d, e, 0.5, T, x0, ref);
+    const double e3 = rk4_error(d, e, 0.25, T, x0, ref);
+    EXPECT_GT(e1, 1e-9); // measurable
+    std::printf("tanker RK4 max error: h=1 %.3e, h=0.5 %.3e, h=0.25 %.3e (orders %.2f %.2f)\n", e1,
+                e2, e3, std::log2(e1 / e2), std::log2(e2 / e3));
+    EXPECT_NEAR(std::log2(e1 / e2), 4.0, 0.5) << e1 << " " << e2;
+    EXPECT_NEAR(std::log2(e2 / e3), 4.0, 0.5) << e2 << " " << e3;
+}
+
+TEST(plant_hull, test_rk4__rov_error_falls_with_fourth_power_of_step)
+{
+    // u > 0, v < 0, r > 0, w > 0 stay so for the run (the Coriolis terms push v away from 0
+    // and r up): |x|x is smooth away from 0
+    const StateVec x0{0, 0, 0, 0, 1.0, -0.3, 0.3, 0.3};
+    const double T = 1.0;
+    Environment e;
+    const StateVec ref = solve_ref(rov_data(), e, 0.0005, T, x0);
+    const double e1 = rk4_error(rov_data(), e, 0.02, T, x0, ref);
+    const double e2 = rk4_error(rov_data(), e, 0.01, T, x0, ref);
+    const double e3 = rk4_error(rov_data(), e, 0.005, T, x0, ref);
+    EXPECT_GT(e1, 1e-10);
+    std::printf("rov RK4 max error: h=0.02 %.3e, h=0.01 %.3e, h=0.005 %.3e (orders %.2f %.2f)\n",
+                e1, e2, e3, std::log2(e1 / e2), std::log2(e2 / e3));
+    EXPECT_NEAR(std::log2(e1 / e2), 4.0, 0.5) << e1 << " " << e2;
+    EXPECT_NEAR(std::log2(e2 / e3), 4.0, 0.5) << e2 << " " << e3;
+}
+
+TEST(plant_hull, test_step__result_independent_of_control_period)
+{
+    Environment e;
+    e.current_speed_m_s = 1.1;
+    e.current_from_rad = 0.6;
+    e.wind_speed_m_s = 15.0;
+    e.wind_from_rad = 0.2;
+    e.hs_m = 0.5;
+    e.tp_s = 8.64;
+    e.second_order = SecondOrder::Full;
+    Plant a = make(tanker_data(), e, 0.1), b = make(tanker_data(), e, 0.1);
+    for (int i = 0; i < 300; ++i) {
+        a.step(1.0); // control period 1 s
+    }
+    for (int i = 0; i < 3000; ++i) {
+        b.step(0.1); // control period 0.1 s
+    }
+    EXPECT_NEAR(a.state().x_m, b.state().x_m, 1e-9);
+    EXPECT_NEAR(a.state().y_m, b.state().y_m, 1e-9);
+    EXPECT_NEAR(a.state().psi_rad, b.state().psi_rad, 1e-12);
+}
+
+TEST(plant_hull, test_rotation__rotating_the_whole_scenario_rotates_the_result)
+{
+    const double d = 0.7; // rad
+    auto run = [&](double rot) {
+        Environment e;
+        e.current_speed_m_s = 1.1;
+        e.current_from_rad = 2.5 + rot;
+        e.wind_speed_m_s = 21.0;
+        e.wind_from_rad = 3.0 + rot;
+        e.hs_m = 0.5;
+        e.tp_s = 8.64;
+        e.wave_from_rad = 3.1 + rot;
+        e.wave_components = 30;
+        e.second_order = SecondOrder::Full;
+        e.first_order = true;
+        Plant p = make(tanker_data(), e, 0.1);
+        const double c = std::cos(rot), s = std::sin(rot);
+        set(p, c * 10.0 - s * 5.0, s * 10.0 + c * 5.0, 0.2 + rot, 0.1, 0.0, 0.0);
+        std::vector<ThrusterCommand> cmd(p.thruster_count());
+        cmd[0].shaft_rps = 2.0;
+        cmd[3].shaft_rps = 2.5;
+        cmd[3].angle_rad = 1.0;
+        cmd[5].shaft_rps = 0.8;
+        cmd[5].angle_rad = 0.2;
+        p.set_thruster_commands(cmd.data(), cmd.size());
+        for (int i = 0; i < 300; ++i) {
+            p.step(1.0);
+        }
+        return p;
+    };
+    Plant a = run(0.0), b = run(d);
+    const State sa = a.state(), sb = b.state();
+    const double c = std::cos(d), s = std::sin(d);
+    EXPECT_GT(std::hypot(sa.x_m - 10.0, sa.y_m - 5.0), 5.0); // it moved
+    EXPECT_NEAR(sb.x_m, c * sa.x_m - s * sa.y_m, 1e-6);
+    EXPECT_NEAR(sb.y_m, s * sa.x_m + c * sa.y_m, 1e-6);
+    EXPECT_NEAR(std::remainder(sb.psi_rad - sa.psi_rad - d, 2 * kPi), 0.0, 1e-9);
+    EXPECT_NEAR(sb.u_m_s, sa.u_m_s, 1e-9);
+    EXPECT_NEAR(sb.v_m_s, sa.v_m_s, 1e-9);
+    EXPECT_NEAR(sb.r_rad_s, sa.r_rad_s, 1e-12);
+    const WaveMotion wa = a.wave_motion(), wb = b.wave_motion();
+    EXPECT_NEAR(wa.surge_m, wb.surge_m, 1e-9);
+    EXPECT_NEAR(wa.yaw_rad, wb.yaw_rad, 1e-12);
+}
+
+namespace
+{
+// Largest pure surge (axis 0) or sway (axis 1) force of the ROV's horizontal thrusters: every
+// fixed thruster at its rating with the sign of cos/sin of its direction.
+double rov_full_force(const VesselData &d, int axis, std::vector<ThrusterCommand> &cmd)
+{
+    double f = 0.0;
+    cmd.assign(d.vessel.n_thrusters, ThrusterCommand{});
+    for (uint32_t i = 0; i < d.vessel.n_thrusters; ++i) {
+        const hf_thruster_cfg_t &t = d.vessel.thr[i];
+        if (t.type != HF_THR_FIXED) {
+            continue;
+        }
+        const double c = axis == 0 ? std::cos(t.direction_rad) : std::sin(t.direction_rad);
+        const double thrust = c > 0 ? t.max_fwd_N : -t.max_rev_N;
+        cmd[i].shaft_rps = (c > 0 ? 1.0 : -1.0) * std::sqrt(std::fabs(thrust) / t.k_thrust_N_s2);
+        f += thrust * c;
+    }
+    return f;
+}
+} // namespace
+
+TEST(plant_hull, test_rov__top_speeds_match_seed_surge_1_2_sway_0_6)
+{
+    for (int axis : {0, 1}) {
+        std::vector<ThrusterCommand> cmd;
+        const double f = rov_full_force(rov_data(), axis, cmd);
+        EXPECT_GT(f, 2000.0);
+        Plant p = make(rov_data(), Environment(), 0.02);
+        p.set_thruster_commands(cmd.data(), cmd.size());
+        for (int i = 0; i < 300; ++i) {
+            p.step(0.1);
+        }
+        const State s = p.state();
+        if (axis == 0) {
+            EXPECT_NEAR(s.u_m_s, 1.2, 0.012);
+            EXPECT_NEAR(s.v_m_s, 0.0, 1e-6);
+        } else {
+            EXPECT_NEAR(s.v_m_s, 0.6, 0.006);
+            EXPECT_NEAR(s.u_m_s, 0.0, 1e-6);
+        }
+        EXPECT_NEAR(s.r_rad_s, 0.0, 1e-9);
+    }
+}
+
+TEST(plant_hull, test_rov__vertical_thrusters_drive_heave_against_buoyancy)
+{
+    Plant p = make(rov_data(), Environment(), 0.02);
+    // no thrust: the net buoyancy lifts it (z decreases)
+    for (int i = 0; i < 100; ++i) {
+        p.step(0.1);
+    }
+    EXPECT_LT(p.state().z_m, 0.0);
+    std::vector<ThrusterCommand> cmd(p.thruster_count());
+    for (uint32_t i = 0; i < rov_data().vessel.n_thrusters; ++i) {
+        const hf_thruster_cfg_t &t = rov_data().vessel.thr[i];
+        if (t.type == HF_THR_VERTICAL) {
+            cmd[i].shaft_rps = std::sqrt(t.max_fwd_N / t.k_thrust_N_s2);
+        }
+    }
+    p.set_thruster_commands(cmd.data(), cmd.size());
+    for (int i = 0; i < 300; ++i) {
+        p.step(0.1);
+    }
+    EXPECT_NEAR(p.state().w_m_s, 0.5, 0.005); // derived top heave speed (docs/plant-model.md)
+}
+
+TEST(plant_hull, test_tanker__mass_matrix_close_to_controller_estimate)
+{
+    // the plant's M_RB + A(0) (Clarke/Soeding) and the controller's independent mass_diag
+    // estimate in the same vessel file agree within 15 %
+    const VesselData &d = tanker_data();
+    const TankerParams &t = d.tanker;
+    EXPECT_NEAR(t.mass_kg - t.x_udot, d.vessel.mass_diag[0], 0.15 * d.vessel.mass_diag[0]);
+    EXPECT_NEAR(t.mass_kg - t.y_vdot, d.vessel.mass_diag[1], 0.15 * d.vessel.mass_diag[1]);
+    EXPECT_NEAR(t.iz_kg_m2 - t.n_rdot, d.vessel.mass_diag[2], 0.15 * d.vessel.mass_diag[2]);
+}
