@@ -58,18 +58,40 @@ def check_case(c):
     return m.group(1), m.group(2)
 
 
-def native_ns(c, budget_ms):
-    rc, out, err = run([c["prog"], "--case", c["name"], "--auto", "--budget-ms", str(budget_ms)])
+# Cases slower than LONG_NS per call get few calls (no 64-call warm-up, 3 timed calls); slower
+# than NO_CG_NS they are not run under callgrind (about 50x slower than native).
+LONG_NS = 2e6
+NO_CG_NS = 5e7
+
+
+def probe_ns(c):
+    """One cold call: enough to size the real runs."""
+    rc, out, err = run([c["prog"], "--case", c["name"], "--iters", "1", "--warmup", "0",
+                        "--batches", "1"])
     m = re.search(r"ns_per_call=([0-9.eE+-]+)", out)
     if rc != 0 or not m:
         raise RuntimeError(f"{c['name']}: {err.strip() or 'exit %d' % rc}")
     return float(m.group(1))
 
 
-def callgrind_ir(prog, name, iters, tmpdir):
+def native_ns(c, budget_ms):
+    if c["probe"] > LONG_NS:
+        args = ["--iters", "3", "--warmup", "1", "--batches", "3"]
+        if c["probe"] > 1e9:
+            args = ["--iters", "1", "--warmup", "0", "--batches", "1"]
+    else:
+        args = ["--auto", "--budget-ms", str(budget_ms)]
+    rc, out, err = run([c["prog"], "--case", c["name"]] + args)
+    m = re.search(r"ns_per_call=([0-9.eE+-]+)", out)
+    if rc != 0 or not m:
+        raise RuntimeError(f"{c['name']}: {err.strip() or 'exit %d' % rc}")
+    return float(m.group(1))
+
+
+def callgrind_ir(prog, name, iters, extra, tmpdir):
     fn = os.path.join(tmpdir, f"cg.{name}.{iters}.out")
     rc, out, err = run(["valgrind", "--tool=callgrind", "--callgrind-out-file=" + fn,
-                        prog, "--case", name, "--iters", str(iters)], timeout=900)
+                        prog, "--case", name, "--iters", str(iters)] + extra, timeout=900)
     if rc != 0:
         raise RuntimeError(f"callgrind {name} --iters {iters}: exit {rc}: {err.strip()[-300:]}")
     with open(fn) as fh:
@@ -163,9 +185,14 @@ def main():
     for c in cases:
         c["check"], c["note"] = check_case(c)
         c["ns_runs"] = []
+        try:
+            c["probe"] = probe_ns(c)
+        except Exception as e:  # noqa: BLE001
+            c["ns_failed"] = True
+            errors.append(str(e))
     for rep in range(max(1, a.repeat)):
         for c in cases:
-            if c.get("ns_failed"):
+            if c.get("ns_failed") or (rep > 0 and c["probe"] > LONG_NS):
                 continue
             try:
                 c["ns_runs"].append(native_ns(c, a.budget_ms))
@@ -186,10 +213,17 @@ def main():
             for c in cases:
                 if c["ns_raw"] is None:
                     continue
-                n1, n2 = iters_for(c["ns_raw"], a.cg_ms)
+                extra = []
+                if c["ns_raw"] > NO_CG_NS:
+                    c["note"] += f" [no callgrind: {c['ns_raw'] * 1e-6:.0f} ms per call]"
+                    continue
+                if c["ns_raw"] > LONG_NS:
+                    n1, n2, extra = 1, 2, ["--warmup", "1", "--batches", "1"]
+                else:
+                    n1, n2 = iters_for(c["ns_raw"], a.cg_ms)
                 c["cg_iters"] = (n1, n2)
                 for n in (n1, n2):
-                    futs[ex.submit(callgrind_ir, c["prog"], c["name"], n, td)] = (c, n)
+                    futs[ex.submit(callgrind_ir, c["prog"], c["name"], n, extra, td)] = (c, n)
             irs = {}
             for fut in cf.as_completed(futs):
                 c, n = futs[fut]

@@ -8,6 +8,7 @@
 ///   prog --case NAME --iters N           set-up, warm-up, then N calls in a fixed number of
 ///                                        batches; prints the median ns/call of the batches
 ///   prog --case NAME --auto [--budget-ms T] the same, N chosen so the timed part takes ~T ms
+///   (both also take --warmup W and --batches B; defaults HF_BENCH_WARMUP, HF_BENCH_BATCHES)
 ///   prog --check NAME                    set-up then the case's own correctness check
 ///   prog --check-all                     every case's check in turn (CTest runs this)
 ///
@@ -88,9 +89,11 @@ typedef struct {
 #define HF_BENCH_REAL "f64"
 #endif
 
-/// Calls before timing (fixed, independent of N, so callgrind differences cancel it).
+/// Default calls before timing (fixed, independent of N, so callgrind differences cancel it;
+/// --warmup W changes it, e.g. for cases that take milliseconds per call).
 #define HF_BENCH_WARMUP 64u
-/// Timed batches per run (fixed, see HF_BENCH_WARMUP); the median batch is reported.
+/// Default and largest number of timed batches per run (fixed, see HF_BENCH_WARMUP; --batches
+/// B, 1..HF_BENCH_BATCHES); the median batch is reported.
 #define HF_BENCH_BATCHES 51u
 
 /// Sink that the compiler cannot remove: run() functions store one result value here so the
@@ -137,17 +140,18 @@ static inline const char *hf_bench_target_str(hf_bench_target_t t)
     return "none";
 }
 
-/// Run N calls after the warm-up in HF_BENCH_BATCHES batches; returns the median ns/call and
-/// the batch extremes through lo/hi.
-static inline double hf_bench_time(const hf_bench_case_t *c, uint64_t n, double *lo, double *hi)
+/// Run `warmup` calls, then N calls in `batches` batches (1..HF_BENCH_BATCHES); returns the
+/// median ns/call and the batch extremes through lo/hi.
+static inline double hf_bench_time(const hf_bench_case_t *c, uint64_t n, uint32_t warmup,
+                                   uint32_t batches, double *lo, double *hi)
 {
     double per[HF_BENCH_BATCHES];
     uint32_t idx = 0;
-    for (uint32_t w = 0; w < HF_BENCH_WARMUP; ++w) {
+    for (uint32_t w = 0; w < warmup; ++w) {
         c->run(c->ctx, idx++);
     }
-    for (uint32_t b = 0; b < HF_BENCH_BATCHES; ++b) {
-        const uint64_t nb = n / HF_BENCH_BATCHES + (b < n % HF_BENCH_BATCHES ? 1u : 0u);
+    for (uint32_t b = 0; b < batches; ++b) {
+        const uint64_t nb = n / batches + (b < n % batches ? 1u : 0u);
         const uint64_t t0 = hf_bench_now_ns();
         for (uint64_t k = 0; k < nb; ++k) {
             c->run(c->ctx, idx++);
@@ -155,17 +159,17 @@ static inline double hf_bench_time(const hf_bench_case_t *c, uint64_t n, double 
         const uint64_t t1 = hf_bench_now_ns();
         per[b] = nb ? (double)(t1 - t0) / (double)nb : 0.0;
     }
-    qsort(per, HF_BENCH_BATCHES, sizeof per[0], hf_bench_cmp_double);
+    qsort(per, batches, sizeof per[0], hf_bench_cmp_double);
     *lo = per[0];
-    *hi = per[HF_BENCH_BATCHES - 1];
-    return per[HF_BENCH_BATCHES / 2];
+    *hi = per[batches - 1];
+    return per[batches / 2];
 }
 
 static inline int hf_bench_usage(const char *prog)
 {
     fprintf(stderr,
             "usage: %s --list | --check NAME | --check-all |\n"
-            "       --case NAME (--iters N | --auto [--budget-ms T])\n"
+            "       --case NAME (--iters N | --auto [--budget-ms T]) [--warmup W] [--batches B]\n"
             "  protocol: tests/bench/README.md\n",
             prog);
     return 2;
@@ -189,6 +193,7 @@ static inline int hf_bench_main(int argc, char **argv, const char *tag,
     uint64_t iters = 0;
     int autom = 0;
     double budget_ms = 200.0;
+    unsigned long warmup = HF_BENCH_WARMUP, batches = HF_BENCH_BATCHES;
     for (int a = 1; a < argc; ++a) {
         if (!strcmp(argv[a], "--list")) {
             mode = "list";
@@ -206,11 +211,15 @@ static inline int hf_bench_main(int argc, char **argv, const char *tag,
             autom = 1;
         } else if (!strcmp(argv[a], "--budget-ms") && a + 1 < argc) {
             budget_ms = strtod(argv[++a], NULL);
+        } else if (!strcmp(argv[a], "--warmup") && a + 1 < argc) {
+            warmup = strtoul(argv[++a], NULL, 10);
+        } else if (!strcmp(argv[a], "--batches") && a + 1 < argc) {
+            batches = strtoul(argv[++a], NULL, 10);
         } else {
             return hf_bench_usage(argv[0]);
         }
     }
-    if (!mode) {
+    if (!mode || batches < 1 || batches > HF_BENCH_BATCHES || warmup > 1000000ul) {
         return hf_bench_usage(argv[0]);
     }
 
@@ -282,8 +291,8 @@ static inline int hf_bench_main(int argc, char **argv, const char *tag,
     }
 
     if (autom) {
-        // Calibrate: double n until one untimed-warm-up run exceeds 1/8 of the budget.
-        uint64_t n = 64;
+        // Calibrate: double n until an untimed run of n calls exceeds 1/8 of the budget.
+        uint64_t n = 1;
         for (;;) {
             const uint64_t t0 = hf_bench_now_ns();
             for (uint64_t k = 0; k < n; ++k) {
@@ -296,13 +305,15 @@ static inline int hf_bench_main(int argc, char **argv, const char *tag,
             }
             n *= 2;
         }
-        iters = iters < HF_BENCH_BATCHES ? HF_BENCH_BATCHES : iters;
+        // Long cases (ms per call): at least one call, and no more batches than calls.
+        iters = iters < 1 ? 1 : iters;
+        batches = batches > iters ? (unsigned long)iters : batches;
     }
     if (iters == 0) {
         return hf_bench_usage(argv[0]);
     }
     double lo = 0.0, hi = 0.0;
-    const double med = hf_bench_time(c, iters, &lo, &hi);
+    const double med = hf_bench_time(c, iters, (uint32_t)warmup, (uint32_t)batches, &lo, &hi);
     printf("result\t%s\tns_per_call=%.3f\titers=%" PRIu64 "\tbatch_min=%.3f\tbatch_max=%.3f\n",
            c->name, med, iters, lo, hi);
     return 0;
