@@ -27,10 +27,15 @@ typedef int16_t q15_t;
 #define HF_Q15_MIN ((q15_t)INT16_MIN)
 
 /// Arithmetic shift right of a signed 64-bit value: floor(x / 2^s), s in 0..63. Portable
-/// (for x < 0 it shifts ~x, which is non-negative), compiles to one asr on gcc/clang.
+/// (for x < 0 it shifts ~x, which is non-negative); gcc and clang compile it to one asr.
 static inline int64_t hf_asr64(int64_t x, uint32_t s)
 {
-    return x < 0 ? ~((~x) >> s) : x >> s;
+    /* ~x >= 0 for x < 0: shifting it (as unsigned) is fully defined, and ~ of the result is
+     * floor(x / 2^s). Values below 2^63 convert back to int64_t exactly. */
+    if (x < 0) {
+        return ~(int64_t)((uint64_t)(~x) >> s);
+    }
+    return (int64_t)((uint64_t)x >> s);
 }
 
 /// Rounding shift right: round(x / 2^s), halves rounded up (towards +inf), s in 1..62.

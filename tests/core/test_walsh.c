@@ -699,7 +699,7 @@ static void q31_reference(const wref_layout_t *L, const q31_t *tau_q, int32_t fa
     }
     if (fail_k >= 0) {
         const uint32_t k = (uint32_t)fail_k;
-        double z[HF_WALSH_MAX_N];
+        double z[HF_WALSH_MAX_N] = {0.0};
         for (uint32_t i = 0; i < n; ++i) {
             z[i] = i == k ? 1.0 : 0.0;
             for (uint32_t r = 0; r < d; ++r) {
