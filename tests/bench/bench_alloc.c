@@ -6,6 +6,8 @@
 ///  walsh4.<f64|f32|q31>.<healthy|failed>        hf_walsh_alloc / hf_walsh_alloc_q31 (the hot
 ///      path the allocator documents for this comparison): target <= 2x the instructions of
 ///      dense43.<type>.<same> (f = P tau, precomputed 4x3 pseudo-inverse).
+///  walsh4.<f64|f32>.nominal                     hf_walsh_alloc_nominal (eq. 13 without the
+///      failure-mode dispatch), informative.
 ///  walsh4.<type>.step.<healthy|failed>          the full step (checks, limits, achieved tau):
 ///      informative ratio against the same dense product.
 ///  minpower.<f64|f32>.<free|rudder|saturated>   hf_minpower_step with all thrusters ready:
@@ -89,6 +91,13 @@ static void walsh_run(void *vctx, uint32_t i)
 {
     walsh_ctx_t *c = vctx;
     hf_walsh_alloc(&c->w, rov.tau_r[i % HF_BP_ROV_NTAU], c->f);
+    hf_bench_consume((double)c->f[0]);
+}
+
+static void walsh_nominal_run(void *vctx, uint32_t i)
+{
+    walsh_ctx_t *c = vctx;
+    hf_walsh_alloc_nominal(&c->w, rov.tau_r[i % HF_BP_ROV_NTAU], c->f);
     hf_bench_consume((double)c->f[0]);
 }
 
@@ -353,6 +362,8 @@ static const hf_bench_case_t cases[] = {
      walsh_setup, walsh_run, walsh_check, &wk_healthy, IR_2X("dense43." R ".healthy")},
     {"walsh4." R ".failed", "as walsh4." R ".healthy with thruster 3 failed (null space, eq. 16)",
      walsh_setup, walsh_run, walsh_check, &wk_failed, IR_2X("dense43." R ".failed")},
+    {"walsh4." R ".nominal", "hf_walsh_alloc_nominal: eq. 13 only, no mode dispatch", walsh_setup,
+     walsh_nominal_run, walsh_check, &wk_healthy, INFO("dense43." R ".healthy")},
     {"walsh4." R ".step.healthy", "hf_walsh_step: NaN check, clamp, achieved tau, counters",
      walsh_setup, walsh_step_run, walsh_step_check, &wk_healthy, INFO("dense43." R ".healthy")},
     {"walsh4." R ".step.failed", "hf_walsh_step with thruster 3 failed", walsh_setup,

@@ -145,7 +145,7 @@ static inline const char *hf_bench_target_str(hf_bench_target_t t)
 static inline double hf_bench_time(const hf_bench_case_t *c, uint64_t n, uint32_t warmup,
                                    uint32_t batches, double *lo, double *hi)
 {
-    double per[HF_BENCH_BATCHES];
+    double per[HF_BENCH_BATCHES] = {0.0};
     uint32_t idx = 0;
     for (uint32_t w = 0; w < warmup; ++w) {
         c->run(c->ctx, idx++);
