@@ -26,16 +26,20 @@ typedef int16_t q15_t;
 #define HF_Q15_MAX ((q15_t)INT16_MAX)
 #define HF_Q15_MIN ((q15_t)INT16_MIN)
 
-/// Arithmetic shift right of a signed 64-bit value: floor(x / 2^s), s in 0..63. Portable
-/// (for x < 0 it shifts ~x, which is non-negative); gcc and clang compile it to one asr.
+/// Arithmetic shift right of a signed 64-bit value: floor(x / 2^s), s in 0..63. Portable:
+/// for x < 0 it shifts ~x, which is non-negative (C99 6.5.7: the shift of a non-negative signed
+/// value is its quotient by 2^s, fully defined); gcc and clang compile it to one asr.
 static inline int64_t hf_asr64(int64_t x, uint32_t s)
 {
-    /* ~x >= 0 for x < 0: shifting it (as unsigned) is fully defined, and ~ of the result is
-     * floor(x / 2^s). Values below 2^63 convert back to int64_t exactly. */
-    if (x < 0) {
-        return ~(int64_t)((uint64_t)(~x) >> s);
-    }
-    return (int64_t)((uint64_t)x >> s);
+    // cppcheck-suppress shiftTooManyBitsSigned ; ~x and x are non-negative where shifted
+    return x < 0 ? ~((~x) >> s) : x >> s;
+}
+
+/// Arithmetic shift right of a signed 32-bit value: floor(x / 2^s), s in 0..31 (as hf_asr64).
+static inline int32_t hf_asr32(int32_t x, uint32_t s)
+{
+    // cppcheck-suppress shiftTooManyBitsSigned ; ~x and x are non-negative where shifted
+    return x < 0 ? ~((~x) >> s) : x >> s;
 }
 
 /// Rounding shift right: round(x / 2^s), halves rounded up (towards +inf), s in 1..62.
@@ -105,10 +109,12 @@ static inline q31_t hf_q31_shl_sat(q31_t a, uint32_t s)
     return hf_sat_q31((int64_t)a * ((int64_t)1 << s));
 }
 
-/// round(a / 2^s), s in 1..31; never overflows (64-bit rounding add).
+/// round(a / 2^s), halves up, s in 1..31, in 32-bit arithmetic: floor(a / 2^s) plus bit s-1
+/// of a (the remainder is >= half exactly when that bit is set). Never overflows: the floor is
+/// below 2^(31-s), so adding 1 fits.
 static inline q31_t hf_q31_shr_round(q31_t a, uint32_t s)
 {
-    return hf_sat_q31(hf_rshr64((int64_t)a, s));
+    return hf_asr32(a, s) + (hf_asr32(a, s - 1U) & 1);
 }
 
 /// Clamp a into [lo, hi] (lo <= hi).

@@ -915,7 +915,7 @@ static void alloc_q31_core(const hf_walsh_t *self, const q31_t *tau_q, int32_t *
     zero_i32(v, n);
     int32_t lambda = 0;
     for (uint32_t j = 0; j < d; ++j) {
-        const int32_t u = cond_neg((int32_t)hf_rshr64((int64_t)tau_q[j], g), self->fixed.neg[j]);
+        const int32_t u = cond_neg(hf_q31_shr_round(tau_q[j], g), self->fixed.neg[j]);
         v[self->had[j]] = u;
         /* One failure, n - d = 1 (eq. 16): lambda = -w_{N,k} f*_k = sum_j +-u_j. */
         lambda += cond_neg(u, self->fixed.fail_neg[j]);

@@ -97,10 +97,15 @@ static void test_fixed__shifts_are_floor_and_round_and_saturate(void **state)
     assert_int_equal(hf_q31_shl_sat(-(1 << 29) - 1, 2), HF_Q31_MIN);
     assert_int_equal(hf_q31_shl_sat(-3, 31), HF_Q31_MIN);
     assert_int_equal(hf_q31_shr_round(HF_Q31_MAX, 1), 1 << 30); /* no overflow of the add */
+    assert_int_equal(hf_q31_shr_round(HF_Q31_MIN, 31), -1);
+    assert_int_equal(hf_q31_shr_round(HF_Q31_MAX, 31), 1);
+    assert_int_equal(hf_q31_shr_round(-3, 1), -1); /* -1.5 -> -1 (half up) */
+    assert_int_equal(hf_asr32(HF_Q31_MIN, 31), -1);
     for (uint32_t k = 0; k < 100000; ++k) {
         const int32_t a = rand_i32();
         const uint32_t s = 1U + (uint32_t)(xorshift64() % 31U);
         assert_int_equal(hf_asr64(a, s), (int64_t)floor((double)a / ldexp(1.0, (int)s)));
+        assert_int_equal(hf_asr32(a, s), (int64_t)floor((double)a / ldexp(1.0, (int)s)));
         assert_int_equal(hf_q31_shr_round(a, s),
                          (int64_t)floor((double)a / ldexp(1.0, (int)s) + 0.5));
         assert_int_equal(hf_q31_shl_sat(a, s - 1U),
