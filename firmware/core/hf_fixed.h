@@ -21,9 +21,13 @@ typedef int32_t q31_t;
 /// Q15: value = x / 2^15, range [-1, 1 - 2^-15].
 typedef int16_t q15_t;
 
+/// Largest Q31 value, 1 - 2^-31.
 #define HF_Q31_MAX ((q31_t)INT32_MAX)
+/// Smallest Q31 value, -1.
 #define HF_Q31_MIN ((q31_t)INT32_MIN)
+/// Largest Q15 value, 1 - 2^-15.
 #define HF_Q15_MAX ((q15_t)INT16_MAX)
+/// Smallest Q15 value, -1.
 #define HF_Q15_MIN ((q15_t)INT16_MIN)
 
 /// Arithmetic shift right of a signed 64-bit value: floor(x / 2^s), s in 0..63. Portable:

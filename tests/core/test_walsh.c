@@ -771,6 +771,19 @@ static void run_q31_vs_double(const wref_layout_t *L, int32_t fail_k, uint32_t t
         if (fail_k >= 0) {
             assert_int_equal(f_q[fail_k], 0);
         }
+#if !HF_REAL_IS_FLOAT
+        /* ... and the library's own double path on the same demand, same bound. */
+        hf_real_t tau[HF_WALSH_MAX_D], f[HF_WALSH_MAX_N];
+        for (uint32_t r = 0; r < d; ++r) {
+            tau[r] = hf_q31_to_f64(tau_q[r]) * g_w.fixed.cap[r];
+        }
+        hf_walsh_alloc(&g_w, tau, f);
+        for (uint32_t i = 0; i < n; ++i) {
+            const double fd =
+                fmin(fmax(f[i] / g_w.fixed.f_full_N * 2147483648.0, -2147483648.0), 2147483647.0);
+            assert_true(fabs((double)f_q[i] - fd) <= tol);
+        }
+#endif
     }
     *max_err_lsb = emax;
 }
