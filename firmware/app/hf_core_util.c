@@ -58,7 +58,8 @@ bool hf_core_parse_reals(const char *s, double *out, uint32_t n_max, uint32_t *n
         char *end = NULL;
         errno = 0;
         const double v = strtod(p, &end);
-        if (end == p || errno == ERANGE || !isfinite(v) || k >= n_max) {
+        /* ERANGE on underflow (subnormal or zero result) is fine; on overflow v is inf. */
+        if (end == p || !isfinite(v) || k >= n_max) {
             return false;
         }
         out[k++] = v;

@@ -250,6 +250,13 @@ def case_alloc_walsh_rov():
     check(d["status"] == "underactuated", f"two failures: {d['status']}")
     check(d["f_N"][0] == 0.0 and d["f_N"][2] == 0.0, "failed at zero")
     check_limits(doc, d, "rov")
+    # Tiny (subnormal) and zero demands are valid input: zero or tiny thrust, status ok.
+    d = alloc_json("rov_ukwial", [-1e-300, 5e-324, 0.0])
+    check(d["status"] == "ok" and max(abs(v) for v in d["f_N"]) < 1e-290, "tiny tau")
+    # Huge demands: saturated, within limits, finite.
+    d = alloc_json("rov_ukwial", [1e300, -1e300, 1e300])
+    check(d["status"] == "saturated", d["status"])
+    check_limits(doc, d, "rov huge")
     # Power group of a vertical thruster: horizontal allocation unchanged.
     d1 = alloc_json("rov_ukwial", tau)
     d2 = alloc_json("rov_ukwial", tau, "--failed-group", "5")
