@@ -8,7 +8,8 @@
 #                     created, with HF_BENCH_TARGETS = the target names: add libraries there
 #                     (e.g. target_link_libraries(${t} PRIVATE hf_plant)) without editing this file.
 #
-# Every program links hf_bench_baselines (GSL, NLopt) and the chosen core. The list of programs
+# Every program links hf_bench_baselines (GSL, NLopt) and the chosen core; the programs whose
+# core variant is the one hf_port is built on also link hf_port (HF_BENCH_HAVE_PORT=1). The list of programs
 # is written to <build>/tests/bench/programs.txt for tools/bench.
 find_package(GSL REQUIRED)
 find_package(NLopt CONFIG REQUIRED)
@@ -23,6 +24,14 @@ set(HF_BENCH_ALL_TARGETS "")
 function(hf_add_bench_program tgt src core)
   add_executable(${tgt} ${src})
   target_link_libraries(${tgt} PRIVATE ${core} hf_bench_baselines m)
+  # hf_port is built on hf_core: only a program with the same core variant may link it.
+  if(TARGET hf_port AND ((core STREQUAL "hf_core_f64" AND HF_REAL_DOUBLE) OR
+                         (core STREQUAL "hf_core_f32" AND NOT HF_REAL_DOUBLE)))
+    target_link_libraries(${tgt} PRIVATE hf_port)
+    target_compile_definitions(${tgt} PRIVATE HF_BENCH_HAVE_PORT=1)
+  else()
+    target_compile_definitions(${tgt} PRIVATE HF_BENCH_HAVE_PORT=0)
+  endif()
   target_compile_definitions(${tgt} PRIVATE HF_BENCH_PROGRAM="${tgt}" HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             _POSIX_C_SOURCE=200809L)
   target_include_directories(${tgt} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

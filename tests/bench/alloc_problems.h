@@ -27,6 +27,11 @@
 
 #include "baselines.h"
 #include "hf_geometry.h"
+#if HF_BENCH_HAVE_PORT
+#include <stdio.h>
+
+#include "hf_vessel_load.h"
+#endif
 #include "hf_math.h"
 #include "hf_vessel.h"
 
@@ -131,7 +136,7 @@ static inline void hf_bp_thr(hf_thruster_cfg_t *t, int32_t id, hf_thruster_type_
     t->direction_rad = (hf_real_t)(type == HF_THR_TUNNEL ? 90.0 * HF_BP_DEG : 0.0);
     t->max_fwd_N = (hf_real_t)fwd;
     t->max_rev_N = (hf_real_t)rev;
-    t->k_thrust_N_s2 = (hf_real_t)(fwd / 400.0);
+    t->k_thrust_N_s2 = (hf_real_t)(fwd / 400.0); // placeholder, not read by the allocators
     t->angle_min_rad = (hf_real_t)(amin_deg * HF_BP_DEG);
     t->angle_max_rad = (hf_real_t)(amax_deg * HF_BP_DEG);
     t->angle_rate_rad_s = (hf_real_t)(9.0 * HF_BP_DEG);
@@ -140,7 +145,11 @@ static inline void hf_bp_thr(hf_thruster_cfg_t *t, int32_t id, hf_thruster_type_
     t->power_group = id;
 }
 
-/// The tanker's vessel record (thruster part; config/vessels/shuttle_tanker.toml).
+/// The tanker's thrusters as in config/vessels/shuttle_tanker.toml (the allocation-relevant
+/// fields; k, rates and time constants are placeholders the allocators do not read). Programs
+/// linked with hf_port (HF_BENCH_HAVE_PORT, the double variants) load the file itself and
+/// refuse to run if this copy differs from it, so the float variants, which cannot link the
+/// double-core port library, use data that the same run has verified.
 static inline void hf_bp_tanker_vessel(hf_vessel_t *v)
 {
     memset(v, 0, sizeof *v);
@@ -190,6 +199,32 @@ static inline int hf_bp_tanker_init(hf_bp_tanker_t *p)
         return 0;
     }
     hf_bp_tanker_vessel(&p->vessel);
+#if HF_BENCH_HAVE_PORT
+    {
+        static hf_vessel_t file; // static: hf_vessel_t is a few kB
+        char err[256] = "";
+        const char *path = HF_SOURCE_DIR "/config/vessels/shuttle_tanker.toml";
+        if (hf_vessel_load(path, &file, NULL, err, sizeof err) != HF_OK) {
+            fprintf(stderr, "alloc_problems: %s\n", err);
+            return -1;
+        }
+        int same = file.n_thrusters == p->vessel.n_thrusters;
+        for (uint32_t i = 0; same && i < file.n_thrusters; ++i) {
+            const hf_thruster_cfg_t *a = &file.thr[i], *b = &p->vessel.thr[i];
+            const bool rot = a->type == HF_THR_AZIMUTH || a->type == HF_THR_MAIN_RUDDER;
+            same = a->type == b->type && a->x_m == b->x_m && a->y_m == b->y_m &&
+                   fabs(a->direction_rad - b->direction_rad) < 1e-12 &&
+                   a->max_fwd_N == b->max_fwd_N && a->max_rev_N == b->max_rev_N &&
+                   (!rot || (fabs(a->angle_min_rad - b->angle_min_rad) < 1e-12 &&
+                             fabs(a->angle_max_rad - b->angle_max_rad) < 1e-12));
+        }
+        if (!same) {
+            fprintf(stderr, "alloc_problems: the built-in tanker differs from %s\n", path);
+            return -1;
+        }
+        p->vessel = file;
+    }
+#endif
     if (hf_cfgmat_build(&p->cm, &p->vessel) != HF_OK) {
         return -1;
     }
