@@ -283,6 +283,35 @@ void SlowDrift::advance_one()
     }
 }
 
+std::array<double, 3> SlowDrift::advance_and_sum()
+{
+    const std::size_t n = pr_.size();
+    double *__restrict zr = pr_.data();
+    double *__restrict zi = pi_.data();
+    const double *__restrict rr = rr_.data();
+    const double *__restrict ri = ri_.data();
+    const double *__restrict cr = cr_.data();
+    const double *__restrict ci = ci_.data();
+    const double *__restrict wx = wx_.data();
+    const double *__restrict wy = wy_.data();
+    const double *__restrict wn = wn_.data();
+    double sx = 0.0, sy = 0.0, sn = 0.0;
+#pragma omp simd reduction(+ : sx, sy, sn)
+    for (std::size_t q = 0; q < n; ++q) {
+        const double a = zr[q] * rr[q] - zi[q] * ri[q];
+        const double b = zr[q] * ri[q] + zi[q] * rr[q];
+        zr[q] = a;
+        zi[q] = b;
+        const double t = cr[q] * a - ci[q] * b;
+        sx += wx[q] * t;
+        sy += wy[q] * t;
+        sn += wn[q] * t;
+    }
+    ++g_;
+    ++since_seed_;
+    return {mean_[0] + sx, mean_[1] + sy, mean_[2] + sn};
+}
+
 std::array<double, 3> SlowDrift::sum_now() const
 {
     std::array<double, 3> s = mean_;
@@ -338,10 +367,18 @@ std::array<double, 3> SlowDrift::sample_at(int64_t g)
     if (g < g_) {
         seed_phasors(g);
     }
-    while (g_ < g) {
+    while (g_ < g - 1) {
         advance_one();
     }
-    const std::array<double, 3> v = sum_now();
+    std::array<double, 3> v;
+    if (g_ == g - 1 && mode_ == SecondOrder::Full && since_seed_ + 1 < 2048) {
+        v = advance_and_sum(); // one pass over the pairs: rotate and accumulate
+    } else {
+        if (g_ < g) {
+            advance_one();
+        }
+        v = sum_now();
+    }
     // replace the oldest entry
     std::size_t oldest = 0;
     for (std::size_t i = 1; i < 4; ++i) {

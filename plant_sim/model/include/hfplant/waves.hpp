@@ -97,6 +97,7 @@ class SlowDrift
     std::array<double, 3> sample_at(int64_t g);
     void seed_phasors(int64_t g);
     void advance_one();
+    std::array<double, 3> advance_and_sum();
     std::array<double, 3> sum_now() const;
 
     SecondOrder mode_ = SecondOrder::None;
