@@ -587,6 +587,9 @@ static void test_walsh__step_clamps_to_limits_and_reports_achieved_tau(void **st
             assert_true(out.f_N[i] <= g_cfg.max_fwd_N[i] && out.f_N[i] >= -g_cfg.max_rev_N[i]);
             if (f_raw[i] > g_cfg.max_fwd_N[i] || f_raw[i] < -g_cfg.max_rev_N[i]) {
                 expect |= (hf_mask_t)1U << i;
+                /* clamped onto the limit on the side it exceeded */
+                assert_true(out.f_N[i] ==
+                            (f_raw[i] > HF_R(0.0) ? g_cfg.max_fwd_N[i] : -g_cfg.max_rev_N[i]));
             } else {
                 assert_true(out.f_N[i] == f_raw[i]); /* untouched when within limits */
             }
@@ -870,31 +873,52 @@ static void test_walsh__q31_step_clamps_and_reports_achieved_tau(void **state)
 {
     (void)state;
     const wref_layout_t *L = ref_by_name("rov_x");
-    cfg_from_ref(&g_cfg, L, 750.0);
-    g_cfg.max_rev_N[0] = HF_R(375.0); /* half the full scale in reverse */
-    assert_int_equal(hf_walsh_init(&g_w, &g_cfg), HF_OK);
     g_rng = 4242;
-    for (uint32_t trial = 0; trial < 20000; ++trial) {
-        q31_t tau_q[3];
-        q31_demand(3, trial, tau_q);
-        hf_walsh_q31_output_t out;
-        hf_walsh_step_q31(&g_w, tau_q, &out);
-        assert_int_equal(out.status, HF_OK);
-        assert_false(out.used_real);
-        assert_true(out.f[0] >= -(HF_Q31_MAX / 2) - 1);
-        /* achieved tau vs the double T f of the clamped Q31 thrusts, per axis capacity */
+    /* variants: rows X and N negated (negative q_j) or not; thruster 2 failed or not */
+    for (uint32_t var = 0; var < 4U; ++var) {
+        const double sgn[3] = {(var & 1U) ? -1.0 : 1.0, 1.0, (var & 1U) ? -1.0 : 1.0};
+        cfg_from_ref(&g_cfg, L, 750.0);
         for (uint32_t r = 0; r < 3; ++r) {
-            double acc = 0.0;
             for (uint32_t i = 0; i < 4; ++i) {
-                acc += L->t[r][i] * hf_q31_to_f64(out.f[i]) * 750.0;
+                g_cfg.t[r][i] = (hf_real_t)(sgn[r] * L->t[r][i]);
             }
-            const double want = acc / (double)g_w.fixed.cap[r] * 2147483648.0;
-            assert_true(fabs((double)out.tau_achieved[r] - fmin(want, 2147483647.0)) <=
-                        (HF_REAL_IS_FLOAT ? 2e-5 * 2147483648.0 : 4.0));
         }
-        if (out.saturated == 0U) {
+        g_cfg.max_rev_N[0] = HF_R(375.0); /* half the full scale in reverse */
+        assert_int_equal(hf_walsh_init(&g_w, &g_cfg), HF_OK);
+        const hf_mask_t failed = (var & 2U) ? 0x4U : 0U;
+        assert_int_equal(hf_walsh_set_failed(&g_w, failed), HF_OK);
+        for (uint32_t trial = 0; trial < 10000; ++trial) {
+            q31_t tau_q[3];
+            q31_demand(3, trial, tau_q);
+            hf_walsh_q31_output_t out;
+            hf_walsh_step_q31(&g_w, tau_q, &out);
+            assert_int_equal(out.status, HF_OK);
+            assert_false(out.used_real);
+            assert_true(out.f[0] >= -(HF_Q31_MAX / 2) - 1);
+            if (failed != 0U) {
+                assert_int_equal(out.f[2], 0);
+            }
+            for (uint32_t i = 0; i < 4; ++i) {
+                if ((out.saturated >> i) & 1U) { /* flagged thrusts sit on a limit */
+                    assert_true(out.f[i] == g_w.fixed.lim_fwd[i] ||
+                                out.f[i] == -g_w.fixed.lim_rev[i]);
+                }
+            }
+            /* achieved tau vs the double T f of the clamped Q31 thrusts, per axis capacity */
             for (uint32_t r = 0; r < 3; ++r) {
-                assert_true(fabs((double)out.tau_achieved[r] - (double)tau_q[r]) <= 16.0);
+                double acc = 0.0;
+                for (uint32_t i = 0; i < 4; ++i) {
+                    acc += sgn[r] * L->t[r][i] * hf_q31_to_f64(out.f[i]) * 750.0;
+                }
+                const double want = acc / (double)g_w.fixed.cap[r] * 2147483648.0;
+                assert_true(fabs((double)out.tau_achieved[r] -
+                                 fmin(fmax(want, -2147483648.0), 2147483647.0)) <=
+                            (HF_REAL_IS_FLOAT ? 2e-5 * 2147483648.0 : 4.0));
+            }
+            if (out.saturated == 0U) { /* unsaturated: the demand is met to the f rounding */
+                for (uint32_t r = 0; r < 3; ++r) {
+                    assert_true(fabs((double)out.tau_achieved[r] - (double)tau_q[r]) <= 32.0);
+                }
             }
         }
     }
