@@ -463,6 +463,41 @@ static void test_vessel_load__plant_tables_are_skipped(void **state)
     assert_int_equal(g_v.n_thrusters, 2);
 }
 
+static void test_vessel_load__table_kinds_must_match(void **state)
+{
+    (void)state;
+    expect_refusal("aot_vessel", edit(kBase, "[vessel]\n", "[[vessel]]\n"), HF_E_CONFIG, 1,
+                   "vessel: must be a [table], not an [[array of tables]]");
+    const char *t = edit(kBase, "[[thruster]]\nid = 1\n", "[thruster]\nid = 1\n");
+    t = edit(t, "[[thruster]]\nid = 2\n", "[thruster2]\nid = 2\n");
+    expect_refusal("plain_thruster", t, HF_E_CONFIG, 21,
+                   "thruster: must be an [[array of tables]]");
+    char text[sizeof kBase];
+    const size_t head = (size_t)(strstr(kBase, "[[thruster]]") - kBase);
+    memcpy(text, kBase, head);
+    text[head] = '\0';
+    expect_refusal("no_thrusters", text, HF_E_CONFIG, 0, "thruster: no [[thruster]] entries");
+}
+
+static void test_vessel_load__from_parsed_document_equals_load(void **state)
+{
+    (void)state;
+    static hf_toml_doc_t doc;
+    static hf_vessel_t a, b;
+    memset(&a, 0, sizeof a);
+    memset(&b, 0, sizeof b);
+    assert_int_equal(hf_toml_load(&doc, VESSELS "shuttle_tanker.toml", g_err, sizeof g_err),
+                     HF_TOML_OK);
+    assert_int_equal(hf_vessel_from_toml(&doc, &a, NULL, g_err, sizeof g_err), HF_OK);
+    assert_int_equal(hf_vessel_load(VESSELS "shuttle_tanker.toml", &b, NULL, g_err, sizeof g_err),
+                     HF_OK);
+    assert_memory_equal(&a, &b, sizeof a);
+    /* The allocation-method names round-trip. */
+    assert_string_equal(hf_alloc_method_str(HF_ALLOC_WALSH), "walsh");
+    assert_string_equal(hf_alloc_method_str(HF_ALLOC_MINPOWER), "minpower");
+    assert_string_equal(hf_alloc_method_str(HF_ALLOC_AUTO), "auto");
+}
+
 static void test_vessel_load__unreadable_file_and_null_arguments(void **state)
 {
     (void)state;
@@ -497,6 +532,8 @@ int main(void)
         cmocka_unit_test(test_vessel_load__syntax_errors_carry_file_and_line),
         cmocka_unit_test(test_vessel_load__depth_loop_needs_gains_and_a_vertical_thruster),
         cmocka_unit_test(test_vessel_load__plant_tables_are_skipped),
+        cmocka_unit_test(test_vessel_load__table_kinds_must_match),
+        cmocka_unit_test(test_vessel_load__from_parsed_document_equals_load),
         cmocka_unit_test(test_vessel_load__unreadable_file_and_null_arguments),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
