@@ -369,6 +369,13 @@ int hf_core_cmd_alloc(int argc, char **argv)
     if (!hf_core_parse_reals(tau_s, tau_d, HF_DOF, &n_tau) || n_tau != HF_DOF) {
         return hf_core_usage_error(cmd, "--tau '%s': expected three finite numbers X,Y,N", tau_s);
     }
+    for (uint32_t k = 0; k < HF_DOF; ++k) {
+        /* The float core cannot represent |tau| > FLT_MAX: refuse rather than pass inf in. */
+        if (!isfinite((double)(hf_real_t)tau_d[k])) {
+            return hf_core_usage_error(cmd, "--tau '%s': %g overflows the core's real type", tau_s,
+                                       tau_d[k]);
+        }
+    }
     int want = -1; /* -1 from the file, else hf_alloc_method_t */
     if (method_s != NULL) {
         if (strcmp(method_s, "walsh") == 0) {

@@ -254,9 +254,16 @@ def case_alloc_walsh_rov():
     d = alloc_json("rov_ukwial", [-1e-300, 5e-324, 0.0])
     check(d["status"] == "ok" and max(abs(v) for v in d["f_N"]) < 1e-290, "tiny tau")
     # Huge demands: saturated, within limits, finite.
-    d = alloc_json("rov_ukwial", [1e300, -1e300, 1e300])
+    d = alloc_json("rov_ukwial", [1e30, -1e30, 1e30])
     check(d["status"] == "saturated", d["status"])
     check_limits(doc, d, "rov huge")
+    if FLOAT:  # beyond FLT_MAX: refused as a usage error, not passed to the core as inf
+        p = run("alloc", "--vessel", vessel("rov_ukwial"), "--tau", "1e300,0,0", expect_rc=2)
+        check("overflows" in p.stderr, p.stderr)
+    else:
+        d = alloc_json("rov_ukwial", [1e300, -1e300, 1e300])
+        check(d["status"] == "saturated", d["status"])
+        check_limits(doc, d, "rov huge")
     # Power group of a vertical thruster: horizontal allocation unchanged.
     d1 = alloc_json("rov_ukwial", tau)
     d2 = alloc_json("rov_ukwial", tau, "--failed-group", "5")
