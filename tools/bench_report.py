@@ -21,6 +21,7 @@ import concurrent.futures as cf
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -145,7 +146,7 @@ def main():
     ap.add_argument("--out", required=True, help="output directory (bench.md, .tsv, .json)")
     ap.add_argument("--only", default="", help="regex: run only the matching cases (and the "
                     "baselines they compare against)")
-    ap.add_argument("--budget-ms", type=float, default=150.0, help="native timing per case")
+    ap.add_argument("--budget-ms", type=float, default=100.0, help="native timing per case")
     ap.add_argument("--repeat", type=int, default=3, help="native timing runs per case")
     ap.add_argument("--cg-ms", type=float, default=8.0,
                     help="native time of the longer callgrind run per case")
@@ -157,10 +158,15 @@ def main():
     t_start = time.time()
     progs = [p.strip() for p in open(a.programs) if p.strip()]
     cases, errors = [], []
-    for p in progs:
+    # Run private copies: a teammate rebuilding the same tree must not swap a binary mid-run.
+    snap = tempfile.mkdtemp(prefix="hf-bench-bin-")
+    for k, p in enumerate(progs):
         if not os.access(p, os.X_OK):
             errors.append(f"{p}: not built")
             continue
+        dst = os.path.join(snap, os.path.basename(p))
+        shutil.copy2(p, dst)
+        progs[k] = p = dst
         try:
             cases += list_program(p)
         except Exception as e:  # noqa: BLE001 - report and go on with the other programs
@@ -332,6 +338,7 @@ def main():
             for c in cases], "errors": errors, "summary": summary}, fh, indent=1)
     print(f"\nwritten: {os.path.join(a.out, 'bench.md')} (+ bench.tsv, bench.json)")
 
+    shutil.rmtree(snap, ignore_errors=True)
     bad = errors or any(c["check"] != "ok" for c in cases)
     return 1 if bad or (a.strict and n_miss) else 0
 
