@@ -189,8 +189,10 @@ class RunnerImpl
                                      "' (for udpm: is there a multicast route? "
                                      "see docs/lcm.md)");
         }
-        lcm_.subscribe(kChanCmd, &RunnerImpl::on_command, this);
-        lcm_.subscribe(kChanFault, &RunnerImpl::on_fault, this);
+        // subscribeFunction, not the member-function subscribe(): the latter's pointer-to-member
+        // call in lcm-cpp-impl.hpp trips UBSan's vptr check (false positive, host-asan preset).
+        lcm_.subscribeFunction(kChanCmd, &RunnerImpl::command_cb, this);
+        lcm_.subscribeFunction(kChanFault, &RunnerImpl::fault_cb, this);
         if (!opt.csv.empty()) {
             csv_ = std::fopen(opt.csv.c_str(), "w");
             if (!csv_) {
@@ -351,8 +353,13 @@ class RunnerImpl
              f.line ? ("scenario line " + std::to_string(f.line)).c_str() : "LCM");
     }
 
-    void on_fault(const lcm::ReceiveBuffer *, const std::string &,
-                  const holdfast::fault_injection_t *m)
+    static void fault_cb(const lcm::ReceiveBuffer *, const std::string &,
+                         const holdfast::fault_injection_t *m, RunnerImpl *self)
+    {
+        self->on_fault(m);
+    }
+
+    void on_fault(const holdfast::fault_injection_t *m)
     {
         Fault f;
         f.at_s = std::max(0.0, static_cast<double>(m->at_sim_time_us) * 1e-6);
@@ -580,8 +587,13 @@ class RunnerImpl
         no_command_ = false;
     }
 
-    void on_command(const lcm::ReceiveBuffer *, const std::string &,
-                    const holdfast::thruster_command_t *m)
+    static void command_cb(const lcm::ReceiveBuffer *, const std::string &,
+                           const holdfast::thruster_command_t *m, RunnerImpl *self)
+    {
+        self->on_command(m);
+    }
+
+    void on_command(const holdfast::thruster_command_t *m)
     {
         st_.cmds_received++;
         if (m->n_thrusters != static_cast<int32_t>(n_)) {
