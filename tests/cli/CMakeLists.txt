@@ -20,3 +20,19 @@ if(TARGET hf-core AND HF_PYTHON)
     set_tests_properties(test_cli__${case} PROPERTIES TIMEOUT 300)
   endforeach()
 endif()
+
+# Differential test of the TOML parser against tomllib on random mutants (test_toml_diff.py).
+if(TARGET hf_port AND HF_PYTHON)
+  add_executable(hf_toml_dump ${CMAKE_CURRENT_SOURCE_DIR}/hf_toml_dump.c)
+  target_link_libraries(hf_toml_dump PRIVATE hf_port m)
+  hf_target_warnings(hf_toml_dump)
+  set(hf_diff_emu "")
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " hf_diff_emu)
+  endif()
+  add_test(NAME test_toml__differential_vs_tomllib
+           COMMAND ${HF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_toml_diff.py
+                   --dump $<TARGET_FILE:hf_toml_dump> --emulator "${hf_diff_emu}"
+                   --src ${PROJECT_SOURCE_DIR})
+  set_tests_properties(test_toml__differential_vs_tomllib PROPERTIES TIMEOUT 600)
+endif()
