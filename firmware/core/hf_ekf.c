@@ -52,12 +52,22 @@ hf_status_t hf_ekf_config_default(hf_ekf_config_t *cfg, const hf_vessel_t *vesse
         cfg->mass[j] = m;
         cfg->damp[j] = vessel->damp_lin[j];
         cfg->meas_std[j] = j < 2U ? HF_R(0.3) : HF_R(0.5) * deg;
-        cfg->wave_std[j] = j < 2U ? HF_R(0.5) : HF_R(0.5) * deg;
+        /* A submerged vehicle (one with a depth loop) sees little wave-frequency motion. */
+        if (vessel->depth.enabled) {
+            cfg->wave_std[j] = j < 2U ? HF_R(0.05) : HF_R(0.2) * deg;
+        } else {
+            cfg->wave_std[j] = j < 2U ? HF_R(0.5) : HF_R(0.5) * deg;
+        }
         cfg->acc_noise[j] = HF_R(0.05) * a;
         /* The bias of x and y is scaled by the surge mass (it is an earth-frame force). */
         const hf_real_t mb = j < 2U ? vessel->mass_diag[0] : m;
-        cfg->bias_rw[j] = HF_R(0.002) * a * mb;
         cfg->bias_std0[j] = a * mb;
+        /* The bias may wander over its whole range in about 1000 hull time constants m / d
+         * (a turning ROV sees its current force rotate within a minute; a tanker's
+         * environment drifts over hours). */
+        const hf_real_t t_hull =
+            vessel->damp_lin[j] > HF_R(0.0) ? m / vessel->damp_lin[j] : HF_R(1.0e3);
+        cfg->bias_rw[j] = cfg->bias_std0[j] / hf_sqrt(HF_R(1000.0) * t_hull);
         cfg->vel_std0[j] = vessel->max_speed[j] > HF_R(0.0) ? vessel->max_speed[j] : HF_R(0.1);
     }
     cfg->gate_chi2 = HF_R(25.0);

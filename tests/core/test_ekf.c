@@ -254,11 +254,13 @@ static void test_ekf__bias_converges_to_constant_disturbance(void **state)
     }
     /* After 40 min the estimate sits on the disturbance: its 20-min mean within 2 %, and its
      * excursions (the bias is seen only through accelerations of 1e-3 m/s^2 under 0.5 m of
-     * wave motion) inside 3 of the filter's own standard deviations and under 30 %. */
+     * wave motion) inside 3 of the filter's own standard deviations and under 30 % (of the
+     * horizontal force's magnitude for x and y: the bias is an earth-frame vector). */
+    const double b_xy = hypot(b_true[0], b_true[1]);
     for (int j = 0; j < 3; ++j) {
         assert_true(fabs(mean_est[j] - b_true[j]) < 0.02 * fabs(b_true[j]));
         assert_true(max_z[j] < 3.0);
-        assert_true(max_err[j] < 0.3 * fabs(b_true[j]));
+        assert_true(max_err[j] < 0.3 * (j < 2 ? b_xy : fabs(b_true[j])));
     }
 }
 
