@@ -465,3 +465,38 @@ TEST(plant_hull, test_tanker__mass_matrix_close_to_controller_estimate)
     EXPECT_NEAR(t.mass_kg - t.y_vdot, d.vessel.mass_diag[1], 0.15 * d.vessel.mass_diag[1]);
     EXPECT_NEAR(t.iz_kg_m2 - t.n_rdot, d.vessel.mass_diag[2], 0.15 * d.vessel.mass_diag[2]);
 }
+
+TEST(plant_hull, test_loads__reported_loads_sum_to_mass_times_acceleration)
+{
+    // M nu' = tau + current + wind + linear damping + coriolis (eq. 2 term by term)
+    const TankerParams &tp = tanker_data().tanker;
+    const TankerModel m(tp);
+    Environment e;
+    e.current_speed_m_s = 1.1;
+    e.current_from_rad = 2.5;
+    e.wind_speed_m_s = 21.0;
+    e.wind_from_rad = 3.0;
+    std::mt19937_64 g(5);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int k = 0; k < 20; ++k) {
+        const StateVec s{0, 0, 0, 3 * u(g), u(g), 0.5 * u(g), 0, 0.005 * u(g)};
+        const Force4 tau{1e5 * u(g), 1e5 * u(g), 0.0, 1e7 * u(g)};
+        HullLoads l;
+        const StateVec d = m.deriv(s, tau, e, &l);
+        const double M[3][3] = {{tp.mass_kg - tp.x_udot, 0, 0},
+                                {0, tp.mass_kg - tp.y_vdot, tp.mass_kg * tp.xg_m - tp.y_rdot},
+                                {0, tp.mass_kg * tp.xg_m - tp.y_rdot, tp.iz_kg_m2 - tp.n_rdot}};
+        const double acc[3] = {d[4], d[5], d[7]};
+        const std::size_t idx[3] = {0, 1, 3};
+        for (int i = 0; i < 3; ++i) {
+            double lhs = 0.0;
+            for (int j = 0; j < 3; ++j) {
+                lhs += M[i][j] * acc[j];
+            }
+            const std::size_t c = idx[i];
+            const double rhs =
+                tau[c] + l.current[c] + l.wind[c] + l.linear_damping[c] + l.coriolis[c];
+            EXPECT_NEAR(lhs, rhs, 1e-9 * (std::fabs(rhs) + std::fabs(lhs)) + 1e-3) << k << " " << i;
+        }
+    }
+}

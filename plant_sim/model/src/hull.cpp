@@ -159,6 +159,7 @@ StateVec TankerModel::deriv(const StateVec &s, const Force4 &tau, const Environm
         loads->current = cur;
         loads->wind = wind;
         loads->linear_damping = {-d0, -d1, 0.0, -d2l};
+        loads->coriolis = {-crb0 - ca0 + ma0, -crb1 - ca1 + ma1, 0.0, -crb2 - ca2 + ma2};
     }
     return ds;
 }
@@ -227,6 +228,7 @@ StateVec RovModel::deriv(const StateVec &s, const Force4 &tau, const Environment
         loads->current = quad;
         loads->wind = {0.0, 0.0, 0.0, 0.0};
         loads->linear_damping = lin;
+        loads->coriolis = {-c0 - p_.x_udot * ucd, -c1 - p_.y_vdot * vcd, 0.0, -c3};
     }
     return ds;
 }

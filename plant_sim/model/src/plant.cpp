@@ -160,6 +160,7 @@ class PlantImpl
         loads.current = hl.current;
         loads.wind = hl.wind;
         loads.linear_damping = hl.linear_damping;
+        loads.coriolis = hl.coriolis;
         loads.wave2 = w2;
         loads.thrust = thrust_tau;
     }

@@ -28,6 +28,7 @@ struct HullLoads {
     Force4 current{};        ///< eq. 7-11 (tanker) / quadratic damping (ROV), relative flow
     Force4 wind{};           ///< eq. 12
     Force4 linear_damping{}; ///< -D(0) nu_r
+    Force4 coriolis{};       ///< -C_RB(nu) nu - C_A(nu_r) nu_r + M_A nu_c'
 };
 
 /// Current velocity in the body frame (u_c, v_c) for heading psi; speed >= 0, from_rad as in

@@ -151,6 +151,9 @@ struct Loads {
     Force4 wave2{};          ///< slow-drift 2nd-order wave force incl. mean drift, eq. 13
     Force4 thrust{};         ///< sum of thruster forces (actual thrust along actual angles)
     Force4 linear_damping{}; ///< -D(0) nu_r
+    /// -C_RB(nu) nu - C_A(nu_r) nu_r + M_A nu_c' (eq. 4-5): centripetal terms and the Munk
+    /// moment of the added mass; conservative in still water.
+    Force4 coriolis{};
 };
 
 /// 1st-order wave-frequency motion superposed on the state (zero if first_order is off).
