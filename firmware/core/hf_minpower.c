@@ -22,10 +22,12 @@
 #endif
 #if HF_REAL_IS_FLOAT
 #define MP_NEWTON_MU HF_R(1e-6) ///< Levenberg damping of the dual Newton step, relative
+#define MP_SEP_TOL   HF_R(1e-4) ///< relative margin of the infeasibility certificate
 #else
 #define MP_NEWTON_MU HF_R(1e-12)
+#define MP_SEP_TOL   HF_R(1e-8)
 #endif
-#define MP_NEWTON_LS 40U ///< Armijo halvings per dual Newton step
+#define MP_NEWTON_LS 30U ///< Armijo halvings per dual Newton step
 /// Below this normalised magnitude a virtual azimuth's angle is meaningless (in the cone).
 #define MP_TINY HF_R(1e-9)
 /// Components of a null-space normal smaller than this are taken as zero (under-actuation).
@@ -644,7 +646,7 @@ static bool compose_and_check(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF]
 /* Projection of p (2-D, shaft frame) onto the cone {amin <= angle <= amax} (|a| < 90 deg)
  * intersected with the disc of radius r; jl is the Jacobian of the projection. */
 static void proj_cone_disc(const hf_minpower_t *self, uint32_t i, hf_real_t p[2], hf_real_t r,
-                           hf_real_t jl[2][2], bool *on_ray)
+                           hf_real_t jl[2][2], bool *on_ray, hf_real_t *cone_mag)
 {
     const hf_real_t a = hf_atan2(p[1], p[0]);
     hf_real_t q[2];
@@ -677,6 +679,7 @@ static void proj_cone_disc(const hf_minpower_t *self, uint32_t i, hf_real_t p[2]
     }
     /* Projection onto cone-and-disc = radial clip of the projection onto the cone. */
     const hf_real_t mag = hf_sqrt(q[0] * q[0] + q[1] * q[1]);
+    *cone_mag = mag;
     if (mag > r) {
         const hf_real_t sc = r / mag;
         if (*on_ray) {
@@ -697,10 +700,12 @@ static void proj_cone_disc(const hf_minpower_t *self, uint32_t i, hf_real_t p[2]
 
 /* f(y) into val/mode, T f into tf, dual value into *g, Hessian (sum T_i J_i T_i^T) into h. */
 static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool astern,
-                      hf_real_t tf[HF_DOF], hf_mat3_t *h, hf_real_t *g, uint32_t *nsat)
+                      hf_real_t tf[HF_DOF], hf_mat3_t *h, hf_real_t *g, uint32_t *nsat,
+                      hf_real_t *sup)
 {
     tf[0] = tf[1] = tf[2] = HF_R(0.0);
     *g = HF_R(0.0);
+    *sup = HF_R(0.0);
     *nsat = 0;
     if (h != NULL) {
         for (uint32_t r = 0; r < HF_DOF; ++r) {
@@ -735,6 +740,7 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
             *nsat += jac == HF_R(0.0) && wish != HF_R(0.0);
             self->val[i][0] = f;
             *g += HF_R(0.5) * f * f / w - v * f;
+            *sup += hf_max(v * hi, v * lo); /* support function of the interval */
             for (uint32_t r = 0; r < HF_DOF; ++r) {
                 tf[r] += c[r] * f;
             }
@@ -758,7 +764,9 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
             hf_real_t p[2] = {f[0] * cd + f[1] * sd, -f[0] * sd + f[1] * cd};
             hf_real_t jl[2][2];
             bool on_ray;
-            proj_cone_disc(self, i, p, hi, jl, &on_ray);
+            hf_real_t cmag;
+            proj_cone_disc(self, i, p, hi, jl, &on_ray, &cmag);
+            *sup += hi * cmag / w; /* support of cone-and-disc: r |P_cone(v)| */
             f[0] = p[0] * cd - p[1] * sd;
             f[1] = p[0] * sd + p[1] * cd;
             /* jb = R jl R^T, R = [[cd, -sd], [sd, cd]]. */
@@ -777,6 +785,7 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
             *nsat += on_ray;
         } else {
             const hf_real_t mag = hf_sqrt(f[0] * f[0] + f[1] * f[1]);
+            *sup += hi * mag / w; /* support of the disc: r |v| */
             if (mag > hi) {
                 const hf_real_t sc = hi / mag;
                 const hf_real_t u0 = f[0] / mag;
@@ -819,6 +828,7 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
     hf_real_t g;
     hf_mat3_t h;
     uint32_t nsat = 0;
+    hf_real_t sup;
     self->dual_tau[0] = tau_n[0];
     self->dual_tau[1] = tau_n[1];
     self->dual_tau[2] = tau_n[2];
@@ -827,13 +837,20 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
     const hf_real_t tol = HF_R(0.25) * MP_FEAS_TOL * hf_max(HF_R(1.0), inf_norm3(tau_n));
     for (uint32_t it = 0; it < HF_MP_NEWTON_ITER; ++it) {
         ++*iters;
-        dual_eval(self, y, astern, tf, &h, &g, &nsat);
+        dual_eval(self, y, astern, tf, &h, &g, &nsat, &sup);
         const hf_real_t r[HF_DOF] = {tau_n[0] - tf[0], tau_n[1] - tf[1], tau_n[2] - tf[2]};
         if (inf_norm3(r) <= tol) {
             if (nsat > 0U) {
                 *flags |= HF_MP_FLAG_SATURATED;
             }
             return true;
+        }
+        /* Separation certificate: y^T tau > max over the feasible set of y^T T f proves tau
+         * infeasible (for this main-propeller half-plane); stop early. */
+        const hf_real_t ytau = y[0] * tau_n[0] + y[1] * tau_n[1] + y[2] * tau_n[2];
+        const hf_real_t ynorm = hf_fabs(y[0]) + hf_fabs(y[1]) + hf_fabs(y[2]);
+        if (ytau - sup > MP_SEP_TOL * ynorm * hf_max(HF_R(1.0), inf_norm3(tau_n))) {
+            return false;
         }
         /* Levenberg term keeps the step defined when every thruster is at a limit. */
         const hf_real_t tr = h.m[0][0] + h.m[1][1] + h.m[2][2];
@@ -855,7 +872,8 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
             hf_real_t tft[HF_DOF];
             hf_real_t gt;
             uint32_t ns;
-            dual_eval(self, yt, astern, tft, NULL, &gt, &ns);
+            hf_real_t st;
+            dual_eval(self, yt, astern, tft, NULL, &gt, &ns, &st);
             if (gt >= g + HF_R(1e-4) * t * slope) {
                 y[0] = yt[0];
                 y[1] = yt[1];
@@ -869,7 +887,6 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
             break;
         }
     }
-    dual_eval(self, y, astern, tf, NULL, &g, &nsat);
     return false;
 }
 
