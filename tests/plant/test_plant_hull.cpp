@@ -500,3 +500,57 @@ TEST(plant_hull, test_loads__reported_loads_sum_to_mass_times_acceleration)
         }
     }
 }
+
+TEST(plant_hull, test_env__env_one_is_collinear_on_a_head_to_weather_tanker)
+{
+    // seed 001 Env-I: wind, waves and current all from 180 deg; the tanker heading 180 deg
+    // feels surge loads only (no sway force, no yaw moment), all pushing it astern (north)
+    Environment e;
+    e.current_speed_m_s = 1.1;
+    e.current_from_rad = kPi;
+    e.wind_speed_m_s = 21.0;
+    e.wind_from_rad = kPi;
+    e.hs_m = 0.5;
+    e.tp_s = 8.64;
+    e.wave_from_rad = kPi;
+    e.second_order = SecondOrder::Full;
+    Plant p = make(tanker_data(), e, 0.1);
+    set(p, 0, 0, kPi, 0, 0, 0);
+    double wave2_mean = 0.0;
+    for (int i = 0; i < 600; ++i) {
+        p.step(1.0);
+        const Loads l = p.loads();
+        ASSERT_LT(l.current[0] + l.wind[0], -2e5);
+        wave2_mean += l.wave2[0] / 600.0;
+        for (const Force4 *f : {&l.current, &l.wind, &l.wave2}) {
+            ASSERT_NEAR((*f)[1], 0.0, 1e-6);
+            ASSERT_NEAR((*f)[3], 0.0, 1e-3);
+        }
+    }
+    EXPECT_LT(wave2_mean, -1e3);    // the mean drift pushes astern too
+    EXPECT_GT(p.state().x_m, 10.0); // pushed north (astern of a south-heading ship)
+    EXPECT_NEAR(p.state().y_m, 0.0, 1e-6);
+    EXPECT_NEAR(std::remainder(p.state().psi_rad - kPi, 2 * kPi), 0.0, 1e-9);
+}
+
+TEST(plant_hull, test_wave2__mean_drift_pushes_the_vessel_down_wave)
+{
+    for (double from_deg : {0.0, 90.0}) {
+        Environment e;
+        e.hs_m = 3.0;
+        e.tp_s = 9.0;
+        e.wave_from_rad = from_deg * kPi / 180.0;
+        e.second_order = SecondOrder::Full;
+        Plant p = make(tanker_data(), e, 0.1);
+        set(p, 0, 0, 0.0, 0, 0, 0);
+        for (int i = 0; i < 900; ++i) {
+            p.step(1.0);
+        }
+        const State s = p.state();
+        if (from_deg == 0.0) {
+            EXPECT_LT(s.x_m, -1.0); // head seas from the north: pushed south
+        } else {
+            EXPECT_LT(s.y_m, -1.0); // beam seas from the east: pushed west
+        }
+    }
+}
