@@ -36,22 +36,17 @@ hf_status_t hf_chol3_factor(const hf_mat3_t *a, hf_real_t tol_rel, hf_mat3_t *l)
 
 void hf_chol3_solve(const hf_mat3_t *l, const hf_real_t b[HF_DOF], hf_real_t x[HF_DOF])
 {
-    hf_real_t z[HF_DOF];
-    /* Forward substitution L z = b, then back substitution L^T x = z. */
-    for (uint32_t i = 0; i < HF_DOF; ++i) {
-        hf_real_t s = b[i];
-        for (uint32_t k = 0; k < i; ++k) {
-            s -= l->m[i][k] * z[k];
-        }
-        z[i] = s / l->m[i][i];
-    }
-    for (uint32_t ii = HF_DOF; ii-- > 0U;) {
-        hf_real_t s = z[ii];
-        for (uint32_t k = ii + 1U; k < HF_DOF; ++k) {
-            s -= l->m[k][ii] * x[k];
-        }
-        x[ii] = s / l->m[ii][ii];
-    }
+    /* Forward substitution L z = b, then back substitution L^T x = z, written out for 3x3
+     * (also avoids a down-counting loop that GCC 12 -O2 mis-optimised in the float build). */
+    const hf_real_t z0 = b[0] / l->m[0][0];
+    const hf_real_t z1 = (b[1] - l->m[1][0] * z0) / l->m[1][1];
+    const hf_real_t z2 = (b[2] - l->m[2][0] * z0 - l->m[2][1] * z1) / l->m[2][2];
+    const hf_real_t x2 = z2 / l->m[2][2];
+    const hf_real_t x1 = (z1 - l->m[2][1] * x2) / l->m[1][1];
+    const hf_real_t x0 = (z0 - l->m[1][0] * x1 - l->m[2][0] * x2) / l->m[0][0];
+    x[0] = x0;
+    x[1] = x1;
+    x[2] = x2;
 }
 
 void hf_chol3_inverse(const hf_mat3_t *l, hf_mat3_t *inv)

@@ -993,8 +993,8 @@ static void priority_projection(const hf_minpower_t *self, const hf_real_t tn[HF
     for (uint32_t r = 0; r < HF_DOF; ++r) {
         out[r] = tn[r];
     }
-    for (uint32_t k = HF_DOF; k-- > 0U;) {
-        const uint32_t a = p[k];
+    for (uint32_t kr = 0; kr < HF_DOF; ++kr) {
+        const uint32_t a = p[HF_DOF - 1U - kr]; /* lowest priority first */
         if (hf_fabs(n[a]) > MP_NORMAL_TOL) {
             hf_real_t s = HF_R(0.0);
             for (uint32_t r = 0; r < HF_DOF; ++r) {
@@ -1118,8 +1118,8 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
         hf_real_t t[HF_DOF] = {target[0], target[1], target[2]};
         bool done = false;
         const uint32_t n_axes = self->rank < HF_DOF ? 1U : HF_DOF;
-        for (uint32_t kk = n_axes; kk-- > 0U && !done;) {
-            const uint32_t a = self->cfg.priority[kk];
+        for (uint32_t kr = 0; kr < n_axes && !done; ++kr) {
+            const uint32_t a = self->cfg.priority[n_axes - 1U - kr]; /* lowest first */
             hf_real_t base[HF_DOF] = {t[0], t[1], t[2]};
             hf_real_t scale_of[HF_DOF] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
             if (n_axes == 1U) {
