@@ -107,10 +107,21 @@ static inline q31_t hf_q31_mul(q31_t a, q31_t b)
     return hf_sat_q31(hf_rshr64((int64_t)a * (int64_t)b, 31U));
 }
 
-/// a * 2^s, saturating, s in 0..31 (the product is formed in int64, no shift of a negative).
+/// a * 2^s, saturating, s in 0..31, in 32-bit arithmetic: values beyond the range that fits
+/// saturate first, the others are multiplied by 2^s, which then cannot overflow.
 static inline q31_t hf_q31_shl_sat(q31_t a, uint32_t s)
 {
-    return hf_sat_q31((int64_t)a * ((int64_t)1 << s));
+    if (s >= 31U) {
+        return a > 0 ? HF_Q31_MAX : (a < 0 ? HF_Q31_MIN : 0);
+    }
+    const int32_t hi = INT32_MAX >> s;
+    if (a > hi) {
+        return HF_Q31_MAX;
+    }
+    if (a < -hi - 1) {
+        return HF_Q31_MIN;
+    }
+    return a * ((int32_t)1 << s);
 }
 
 /// round(a / 2^s), halves up, s in 1..31, in 32-bit arithmetic: floor(a / 2^s) plus bit s-1

@@ -114,7 +114,7 @@ static void fwht_real(hf_real_t *v, uint32_t n)
 
 /* Integer version. The caller guarantees sum_i |v_i| < 2^31: every intermediate value is a
  * signed partial sum of the inputs, so no addition can overflow. */
-static void fwht_i32(int32_t *v, uint32_t n)
+static inline void fwht_i32(int32_t *v, uint32_t n)
 {
     if (n == 4U) { /* unrolled: the common ROV case */
         const int32_t a = v[0] + v[1];
@@ -373,7 +373,15 @@ static hf_status_t finish_init(hf_walsh_t *self, uint32_t n, uint32_t d, hf_real
     for (uint32_t j = 0; j < d; ++j) {
         fx->cap[j] = (hf_real_t)n * hf_fabs(self->q[j]) * f_full;
         fx->neg[j] = self->q[j] < HF_R(0.0) ? -1 : 0;
-        fx->fail_neg[j] = 0;
+    }
+    for (uint32_t h = 0; h < n; ++h) {
+        fx->fail_neg[h] = 0;
+        fx->perm_neg[h] = 0;
+        fx->perm_keep[h] = 0;
+    }
+    for (uint32_t j = 0; j < d; ++j) {
+        fx->perm_neg[self->had[j]] = fx->neg[j];
+        fx->perm_keep[self->had[j]] = -1;
     }
     for (uint32_t i = 0; i < n; ++i) {
         fx->lim_fwd[i] = hf_q31_from_real(self->max_fwd_N[i] / f_full);
@@ -525,17 +533,20 @@ static bool solve_in_place(hf_real_t a[HF_WALSH_MAX_N][HF_WALSH_MAX_N],
 }
 
 /* NULLSPACE precomputation (seed eq. 14-16, generalised). With A = W_N[:,F]^T (|F| x m,
- * entries +-1) and f*_F = R tau (R[l][j] = H[had_j][F_l] s_j), the minimum-norm lambda is
- *     lambda = -A^T (A A^T)^-1 R tau =: L tau.
- * Returns false when A A^T is singular (the failure set leaves T rank-deficient). */
+ * entries +-1), the minimum-norm lambda with W_N[:,F]^T lambda = -f*_F is
+ *     lambda = -A^T (A A^T)^-1 f*_F,
+ * so f = f* + W_N^T lambda = f* + E f*_F with E = -W_N^T A^T (A A^T)^-1 (n x |F|). E rows of the
+ * failed thrusters are -I (f_F = 0). Returns false when A A^T is singular (the failure set
+ * leaves T rank-deficient). One failure k: A A^T = m, E[:,0] = -(1/m) sum_r w_{N_r,k} w_{N_r},
+ * stored negated as corr1 (f = f* - f*_k corr1, corr1_k = 1); for m = 1 its entries are +-1
+ * and the fixed path keeps them as sign masks. */
 static bool build_nullspace(hf_walsh_t *self)
 {
     const uint32_t n = self->n;
-    const uint32_t d = self->d;
-    const uint32_t m = n - d;
+    const uint32_t m = n - self->d;
     const uint32_t nf = self->n_failed;
     hf_real_t(*gram)[HF_WALSH_MAX_N] = self->ws_a;
-    hf_real_t(*rhs)[HF_WALSH_MAX_N] = self->ws_b;
+    hf_real_t(*x)[HF_WALSH_MAX_N] = self->ws_b;
     for (uint32_t l = 0; l < nf; ++l) {
         const uint32_t kl = self->failed_idx[l];
         for (uint32_t l2 = 0; l2 < nf; ++l2) {
@@ -545,33 +556,41 @@ static bool build_nullspace(hf_walsh_t *self)
                 acc += had_entry(self->null_had[r], kl) * had_entry(self->null_had[r], k2);
             }
             gram[l][l2] = (hf_real_t)acc;
-        }
-        for (uint32_t j = 0; j < d; ++j) {
-            rhs[l][j] = had_entry(self->had[j], kl) > 0 ? self->s[j] : -self->s[j];
+            x[l][l2] = l == l2 ? HF_R(1.0) : HF_R(0.0);
         }
     }
     /* The Gram matrix has integer entries of size <= m; a pivot of a nonsingular one stays
      * well above this threshold, a singular one collapses to rounding noise. */
-    if (!solve_in_place(gram, rhs, nf, d, HF_R(1e-3))) {
+    if (!solve_in_place(gram, x, nf, nf, HF_R(1e-3))) {
         return false;
     }
+    /* y = A^T X (m x |F|) into ws_a (the Gram matrix is no longer needed). */
+    hf_real_t(*y)[HF_WALSH_MAX_N] = self->ws_a;
     for (uint32_t r = 0; r < m; ++r) {
-        for (uint32_t j = 0; j < d; ++j) {
+        for (uint32_t l = 0; l < nf; ++l) {
             hf_real_t acc = HF_R(0.0);
-            for (uint32_t l = 0; l < nf; ++l) {
-                const uint32_t kl = self->failed_idx[l];
-                acc += had_entry(self->null_had[r], kl) > 0 ? rhs[l][j] : -rhs[l][j];
+            for (uint32_t l2 = 0; l2 < nf; ++l2) {
+                const uint32_t k2 = self->failed_idx[l2];
+                acc += had_entry(self->null_had[r], k2) > 0 ? x[l2][l] : -x[l2][l];
             }
-            self->lmat[r][j] = -acc;
+            y[r][l] = acc;
         }
     }
-    /* One failure, n - d = 1: lambda = -w_{N,k} f*_k = sum_j c_j u_j with c_j = +-1
-     * (u_j = sign(q_j) tau_q_j in the fixed path): store the signs for hf_walsh_alloc_q31. */
+    for (uint32_t i = 0; i < n; ++i) {
+        for (uint32_t l = 0; l < nf; ++l) {
+            hf_real_t acc = HF_R(0.0);
+            for (uint32_t r = 0; r < m; ++r) {
+                acc += had_entry(self->null_had[r], i) > 0 ? y[r][l] : -y[r][l];
+            }
+            self->emat[i][l] = -acc;
+        }
+        self->corr1[i] = nf == 1U ? -self->emat[i][0] : HF_R(0.0);
+    }
     if (nf == 1U && m == 1U) {
         const uint32_t k = self->failed_idx[0];
-        for (uint32_t j = 0; j < d; ++j) {
-            const int32_t c = -had_entry(self->null_had[0], k) * had_entry(self->had[j], k);
-            self->fixed.fail_neg[j] = c < 0 ? -1 : 0;
+        for (uint32_t i = 0; i < n; ++i) {
+            const int32_t c = had_entry(self->null_had[0], i) * had_entry(self->null_had[0], k);
+            self->fixed.fail_neg[i] = c < 0 ? -1 : 0;
         }
     }
     return true;
@@ -660,8 +679,8 @@ hf_status_t hf_walsh_set_failed(hf_walsh_t *self, hf_mask_t failed)
             self->failed_idx[self->n_failed++] = (uint8_t)i;
         }
     }
-    for (uint32_t j = 0; j < HF_WALSH_MAX_D; ++j) {
-        self->fixed.fail_neg[j] = 0;
+    for (uint32_t i = 0; i < HF_WALSH_MAX_N; ++i) {
+        self->fixed.fail_neg[i] = 0;
     }
     if (self->n_failed == 0U) {
         self->mode = HF_WALSH_MODE_NOMINAL;
@@ -710,14 +729,10 @@ alloc_nominal_general(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f
     }
 }
 
-void hf_walsh_alloc_nominal(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
+/* Straight-line eq. 13 for n = 4 (the ROV X layout): v_h = tau[j(h)] / (n q_j) with 0 at the
+ * null position (perm_s = 0), then H_4 v in 8 additions: 4 multiplies in all. */
+static inline void alloc_nominal4(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
 {
-    if (self->n != 4U) {
-        alloc_nominal_general(self, tau, f);
-        return;
-    }
-    /* Straight-line eq. 13 for n = 4 (the ROV X layout): v_h = tau[j(h)] / (n q_j) with 0 at
-     * the null position (perm_s = 0), then H_4 v in 8 additions: 4 multiplies in all. */
     const uint8_t *ix = self->perm_idx;
     const hf_real_t *ps = self->perm_s;
     const hf_real_t v0 = tau[ix[0]] * ps[0];
@@ -734,7 +749,17 @@ void hf_walsh_alloc_nominal(const hf_walsh_t *self, const hf_real_t *tau, hf_rea
     f[3] = b - e;
 }
 
-/* NULLSPACE and FALLBACK modes, out of line so the nominal dispatch stays a tail call. */
+void hf_walsh_alloc_nominal(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
+{
+    if (self->n != 4U) {
+        alloc_nominal_general(self, tau, f);
+        return;
+    }
+    alloc_nominal4(self, tau, f);
+}
+
+/* NULLSPACE (general) and FALLBACK modes, out of line so that the nominal and the n = 4
+ * one-failure paths stay short. */
 #if defined(__GNUC__)
 __attribute__((noinline))
 #endif
@@ -743,27 +768,28 @@ alloc_with_failures(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
 {
     const uint32_t n = self->n;
     const uint32_t d = self->d;
+    const uint32_t nf = self->n_failed;
     if (self->mode == HF_WALSH_MODE_NULLSPACE) {
-        /* f = f* + W_N^T lambda = H v with v[had_j] = tau_j s_j and v[null_had_r] = lambda_r
-         * = (L tau)_r (eq. 14-16): one transform for both terms. */
-        if (n == 4U) {
-            for (uint32_t h = 0; h < 4U; ++h) {
-                f[h] = tau[self->perm_idx[h]] * self->perm_s[h];
+        /* f = f* + W_N^T lambda = f* + E f*_F (eq. 14-16, lambda linear in f*_F). */
+        hf_walsh_alloc_nominal(self, tau, f);
+        if (nf == 1U) {
+            const hf_real_t fk = f[self->failed_idx[0]];
+            for (uint32_t i = 0; i < n; ++i) {
+                f[i] -= self->corr1[i] * fk;
             }
         } else {
-            zero_real(f, n);
-            for (uint32_t j = 0; j < d; ++j) {
-                f[self->had[j]] = tau[j] * self->s[j];
+            hf_real_t g[HF_WALSH_MAX_N];
+            for (uint32_t l = 0; l < nf; ++l) {
+                g[l] = f[self->failed_idx[l]];
+            }
+            for (uint32_t i = 0; i < n; ++i) {
+                hf_real_t acc = HF_R(0.0);
+                for (uint32_t l = 0; l < nf; ++l) {
+                    acc += self->emat[i][l] * g[l];
+                }
+                f[i] += acc;
             }
         }
-        for (uint32_t r = 0; r < n - d; ++r) {
-            hf_real_t acc = HF_R(0.0);
-            for (uint32_t j = 0; j < d; ++j) {
-                acc += self->lmat[r][j] * tau[j];
-            }
-            f[self->null_had[r]] = acc;
-        }
-        fwht_real(f, n);
     } else {
         /* FALLBACK: prioritised least squares, f = K tau. */
         for (uint32_t i = 0; i < n; ++i) {
@@ -774,9 +800,9 @@ alloc_with_failures(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
             f[i] = acc;
         }
     }
-    /* In exact arithmetic f_k = 0 already (NULLSPACE) or by construction of K; make it
+    /* In exact arithmetic f_F = 0 already (NULLSPACE) or by construction of K; make it
      * exact whatever the rounding. */
-    for (uint32_t l = 0; l < self->n_failed; ++l) {
+    for (uint32_t l = 0; l < nf; ++l) {
         f[self->failed_idx[l]] = HF_R(0.0);
     }
 }
@@ -785,6 +811,19 @@ void hf_walsh_alloc(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f)
 {
     if (self->mode == HF_WALSH_MODE_NOMINAL) {
         hf_walsh_alloc_nominal(self, tau, f);
+        return;
+    }
+    if (self->n == 4U && self->n_failed == 1U && self->mode == HF_WALSH_MODE_NULLSPACE) {
+        /* The ROV with one failed thruster k (eq. 16): f = f* - f*_k c, c = w_N w_{N,k}. */
+        alloc_nominal4(self, tau, f);
+        const uint32_t k = self->failed_idx[0];
+        const hf_real_t fk = f[k];
+        const hf_real_t *c = self->corr1;
+        f[0] -= c[0] * fk;
+        f[1] -= c[1] * fk;
+        f[2] -= c[2] * fk;
+        f[3] -= c[3] * fk;
+        f[k] = HF_R(0.0);
         return;
     }
     alloc_with_failures(self, tau, f);
@@ -907,25 +946,32 @@ static inline int32_t cond_neg(int32_t x, int32_t m)
 static void alloc_q31_core(const hf_walsh_t *self, const q31_t *tau_q, int32_t *v)
 {
     const uint32_t n = self->n;
-    const uint32_t d = self->d;
     const uint32_t g = self->fixed.guard;
+    const hf_walsh_fixed_t *fx = &self->fixed;
     /* v[had_j] = sign(q_j) tau_q_j in Q(31-g) (rounded shift by the g guard bits): with
      * cap_j = n |q_j| f_full the scalings 1/(n q_j) of eq. 13 reduce to the sign. Since
-     * 2^g > 2d, sum |v| < 2^31 even with the failure term below. */
-    zero_i32(v, n);
-    int32_t lambda = 0;
-    for (uint32_t j = 0; j < d; ++j) {
-        const int32_t u = cond_neg(hf_q31_shr_round(tau_q[j], g), self->fixed.neg[j]);
-        v[self->had[j]] = u;
-        /* One failure, n - d = 1 (eq. 16): lambda = -w_{N,k} f*_k = sum_j +-u_j. */
-        lambda += cond_neg(u, self->fixed.fail_neg[j]);
+     * 2^g > 2d, every |f*_i| <= d 2^(31-g) and the failure term below keeps |f_i| < 2^31. */
+    if (n == 4U) {
+        /* Per Hadamard position: row, sign mask, keep mask (0 at the null position). */
+        const uint8_t *ix = self->perm_idx;
+        for (uint32_t h = 0; h < 4U; ++h) {
+            v[h] = cond_neg(hf_q31_shr_round(tau_q[ix[h]], g), fx->perm_neg[h]) & fx->perm_keep[h];
+        }
+        fwht_i32(v, 4U);
+    } else {
+        zero_i32(v, n);
+        for (uint32_t j = 0; j < self->d; ++j) {
+            v[self->had[j]] = cond_neg(hf_q31_shr_round(tau_q[j], g), fx->neg[j]);
+        }
+        fwht_i32(v, n);
     }
     if (self->mode == HF_WALSH_MODE_NULLSPACE) {
-        v[self->null_had[0]] = lambda;
-    }
-    fwht_i32(v, n);
-    if (self->mode == HF_WALSH_MODE_NULLSPACE) {
-        v[self->failed_idx[0]] = 0; /* exactly 0 already in integer arithmetic */
+        /* One failure k, n - d = 1 (eq. 16): f = f* - f*_k c with c_i = w_{N,i} w_{N,k} = +-1,
+         * i.e. one addition or subtraction per thruster (sign masks); f_k = f*_k - f*_k = 0. */
+        const int32_t fk = v[self->failed_idx[0]];
+        for (uint32_t i = 0; i < n; ++i) {
+            v[i] -= cond_neg(fk, fx->fail_neg[i]);
+        }
     }
 }
 

@@ -14,7 +14,8 @@
 ///
 ///     f = f* + W_N^T lambda,   W_N[:,F]^T lambda = -f*_F   (minimum-norm lambda)
 ///
-/// whose per-tick cost is (n-d) x d extra multiplies folded into the same transform. When the
+/// Since lambda depends linearly on f*_F, the correction is precomputed per failure set as
+/// f = f* + E f*_F (n x |F| multiply-adds per tick; one failure: f = f* - f*_k c). When the
 /// failure set leaves the vessel under-actuated (|F| > n-d, or W_N[:,F] singular) the allocator
 /// switches to a prioritised least-squares fallback and says so in every output.
 ///
@@ -144,13 +145,15 @@ typedef struct {
 ///    the one-failure correction never overflow int32; the result is shifted back with
 ///    saturation. Rounding: |f_q - f_ref| <= d 2^(g-1) LSB (nominal), d 2^g LSB (one failure).
 typedef struct {
-    hf_real_t f_full_N;               ///< thrust full scale (Q31 1.0), N
-    hf_real_t cap[HF_WALSH_MAX_D];    ///< tau full scale per axis (Q31 1.0), units of T's rows
-    uint32_t guard;                   ///< guard bits g
-    q31_t lim_fwd[HF_WALSH_MAX_N];    ///< max_fwd_N / f_full_N, Q31
-    q31_t lim_rev[HF_WALSH_MAX_N];    ///< max_rev_N / f_full_N, Q31 (a magnitude)
-    int32_t neg[HF_WALSH_MAX_D];      ///< 0 or -1: sign mask of q_j
-    int32_t fail_neg[HF_WALSH_MAX_D]; ///< one failure, n-d = 1: sign mask of lambda's terms
+    hf_real_t f_full_N;                ///< thrust full scale (Q31 1.0), N
+    hf_real_t cap[HF_WALSH_MAX_D];     ///< tau full scale per axis (Q31 1.0), units of T's rows
+    uint32_t guard;                    ///< guard bits g
+    q31_t lim_fwd[HF_WALSH_MAX_N];     ///< max_fwd_N / f_full_N, Q31
+    q31_t lim_rev[HF_WALSH_MAX_N];     ///< max_rev_N / f_full_N, Q31 (a magnitude)
+    int32_t neg[HF_WALSH_MAX_D];       ///< 0 or -1: sign mask of q_j
+    int32_t fail_neg[HF_WALSH_MAX_N];  ///< one failure k, n-d = 1: mask -1 where c_i = -1
+    int32_t perm_neg[HF_WALSH_MAX_N];  ///< Hadamard position h -> sign mask of its q_j (0: null)
+    int32_t perm_keep[HF_WALSH_MAX_N]; ///< Hadamard position h -> -1 if used by a row, 0 if null
 } hf_walsh_fixed_t;
 
 /// Allocator state. Caller-owned; all fields are private to hf_walsh.c except where a
@@ -177,9 +180,10 @@ typedef struct {
     hf_mask_t failed;     ///< read-only: current failure set
     uint32_t n_failed;
     uint8_t failed_idx[HF_WALSH_MAX_N];
-    /// NULLSPACE: lambda = L tau ((n-d) x d), so that f = H v with v[had] = s tau,
-    /// v[null_had] = L tau. FALLBACK: f = K tau (n x d).
-    hf_real_t lmat[HF_WALSH_MAX_N][HF_WALSH_MAX_D];
+    /// NULLSPACE: f = f* + E f*_F with E = W_N^T lambda-map (n x |F|, see hf_walsh.c); one
+    /// failure k: f = f* - f*_k c with c = -E[:, 0] (c_k = 1). FALLBACK: f = K tau (n x d).
+    hf_real_t emat[HF_WALSH_MAX_N][HF_WALSH_MAX_N];
+    hf_real_t corr1[HF_WALSH_MAX_N];
     hf_real_t kmat[HF_WALSH_MAX_N][HF_WALSH_MAX_D];
     /// Workspaces of hf_walsh_set_failed (Gram matrix, projector) and hf_walsh_step.
     hf_real_t ws_a[HF_WALSH_MAX_N][HF_WALSH_MAX_N];
@@ -245,8 +249,9 @@ hf_status_t hf_walsh_set_failed(hf_walsh_t *self, hf_mask_t failed);
 void hf_walsh_alloc_nominal(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f);
 
 /// The hot path with the current failure set, no limits, no checks (tau finite):
-/// NOMINAL as hf_walsh_alloc_nominal; NULLSPACE adds (n-d) d multiplies, failed thrusts are
-/// exactly 0 and T f = tau to rounding; FALLBACK f = K tau (n d multiply-adds), failed = 0.
+/// NOMINAL as hf_walsh_alloc_nominal; NULLSPACE adds n |F| multiply-adds (f = f* + E f*_F),
+/// failed thrusts are exactly 0 and T f = tau to rounding; FALLBACK f = K tau (n d
+/// multiply-adds), failed thrusts exactly 0.
 void hf_walsh_alloc(const hf_walsh_t *self, const hf_real_t *tau, hf_real_t *f);
 
 /// Full step: validate tau (non-finite -> zero thrust, status HF_E_ARG, err.bad_input++),
