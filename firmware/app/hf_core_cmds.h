@@ -29,6 +29,10 @@ int hf_core_cmd_describe(int argc, char **argv);
 /// [--method walsh|minpower] [--json]`: one allocation.
 int hf_core_cmd_alloc(int argc, char **argv);
 
+/// `hf-core estimate --vessel FILE [--dt S] [--meas-std ..] [--wave-std ..] < in.csv > out.csv`:
+/// the EKF wave filter over measured poses (hf_core_estimate.c, columns in docs/ekf.md).
+int hf_core_cmd_estimate(int argc, char **argv);
+
 /// Print "hf-core <cmd>: <message>" and a hint to stderr; returns HF_CORE_EXIT_USAGE.
 int hf_core_usage_error(const char *cmd, const char *fmt, ...)
 #if defined(__GNUC__)
