@@ -16,6 +16,7 @@ typedef struct {
 static const hf_core_command_t k_commands[] = {
     {"describe", hf_core_cmd_describe, "configuration matrix T, weights W, limits, power groups"},
     {"alloc", hf_core_cmd_alloc, "allocate a force demand tau = X,Y,N over the thrusters"},
+    {"estimate", hf_core_cmd_estimate, "EKF wave filter over measured poses (CSV in, CSV out)"},
 };
 
 static void usage(FILE *f)
