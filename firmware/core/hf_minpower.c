@@ -645,9 +645,10 @@ static bool compose_and_check(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF]
 
 /* Projection of p (2-D, shaft frame) onto the cone {amin <= angle <= amax} (|a| < 90 deg)
  * intersected with the disc of radius r; jl is the Jacobian of the projection. */
-static void proj_cone_disc(const hf_minpower_t *self, uint32_t i, hf_real_t p[2], hf_real_t r,
-                           hf_real_t jl[2][2], bool *on_ray, hf_real_t *cone_mag)
+static void proj_cone_disc(const hf_minpower_t *self, uint32_t i, hf_real_t *pu, hf_real_t *pw,
+                           hf_real_t r, hf_real_t jl[2][2], bool *on_ray, hf_real_t *cone_mag)
 {
+    const hf_real_t p[2] = {*pu, *pw};
     const hf_real_t a = hf_atan2(p[1], p[0]);
     hf_real_t q[2];
     *on_ray = false;
@@ -694,8 +695,8 @@ static void proj_cone_disc(const hf_minpower_t *self, uint32_t i, hf_real_t p[2]
         q[0] *= sc;
         q[1] *= sc;
     }
-    p[0] = q[0];
-    p[1] = q[1];
+    *pu = q[0];
+    *pw = q[1];
 }
 
 /* f(y) into val/mode, T f into tf, dual value into *g, Hessian (sum T_i J_i T_i^T) into h. */
@@ -761,11 +762,13 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
             /* Shaft frame, project onto cone and disc, back to the body frame. */
             const hf_real_t cd = hf_cos(self->dir[i]);
             const hf_real_t sd = hf_sin(self->dir[i]);
-            hf_real_t p[2] = {f[0] * cd + f[1] * sd, -f[0] * sd + f[1] * cd};
+            hf_real_t p[2];
+            p[0] = f[0] * cd + f[1] * sd;
+            p[1] = -f[0] * sd + f[1] * cd;
             hf_real_t jl[2][2];
             bool on_ray;
             hf_real_t cmag;
-            proj_cone_disc(self, i, p, hi, jl, &on_ray, &cmag);
+            proj_cone_disc(self, i, &p[0], &p[1], hi, jl, &on_ray, &cmag);
             *sup += hi * cmag / w; /* support of cone-and-disc: r |P_cone(v)| */
             f[0] = p[0] * cd - p[1] * sd;
             f[1] = p[0] * sd + p[1] * cd;
