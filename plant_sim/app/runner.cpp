@@ -425,6 +425,11 @@ class RunnerImpl
         out.valid = (m.pos_valid ? M::VALID_POS : 0) | (m.heading_valid ? M::VALID_HEADING : 0) |
                     (m.vel_valid ? M::VALID_VEL : 0) | (m.yaw_rate_valid ? M::VALID_YAW_RATE : 0) |
                     (m.depth_valid ? M::VALID_DEPTH : 0) | (m.wind_valid ? M::VALID_WIND : 0);
+        // the plant samples every channel but position at the heading rate (plant.hpp)
+        out.fresh = (m.pos_fresh ? M::VALID_POS : 0) |
+                    (m.heading_fresh ? M::VALID_HEADING | M::VALID_VEL | M::VALID_YAW_RATE |
+                                           M::VALID_DEPTH | M::VALID_WIND
+                                     : 0);
         if (st_.cmds_used == 0 && !opt_.open_loop) {
             publish_mission(); // until the controller has answered once
         }

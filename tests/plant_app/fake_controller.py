@@ -27,7 +27,8 @@ def main():
     url, report = sys.argv[1], sys.argv[2]
     lc = lcm.LCM(url)
     st = {"setpoint_before_first_meas": 0, "sim_time_ok": 1, "setpoint_heading_ok": 0,
-          "feedback_failed_thr1": 0, "measurements": 0, "done": False, "setpoints": 0}
+          "feedback_failed_thr1": 0, "measurements": 0, "done": False, "setpoints": 0,
+          "pos_fresh": 0, "heading_fresh": 0}
 
     def command(seq, n=6):
         c = holdfast.thruster_command_t()
@@ -72,6 +73,8 @@ def main():
         st["measurements"] += 1
         if m.sim_time_us != m.seq * PERIOD_US:
             st["sim_time_ok"] = 0
+        st["pos_fresh"] += bool(m.fresh & holdfast.measurement_t.VALID_POS)
+        st["heading_fresh"] += bool(m.fresh & holdfast.measurement_t.VALID_HEADING)
         if m.seq == 2:
             command(m.seq, n=5)  # wrong size: must be ignored and counted
         if m.seq == 3:

@@ -202,6 +202,9 @@ def case_lockstep(plant, ck, argv):
     ck("faults            applied 1, rejected 1" in s, "LCM fault: 1 applied, 1 rejected")
     ck(rep.get("setpoint_before_first_meas") == "1", "mission (setpoint) before measurement 0")
     ck(rep.get("sim_time_ok") == "1", "sim_time_us = seq * 0.5 s on every measurement")
+    # 1 Hz position fixes, 10 Hz heading (vessel file) under 2 Hz measurements
+    ck(rep.get("pos_fresh") in ("5", "6"), f"position fresh on every 2nd measurement: {rep.get('pos_fresh')} of 11")
+    ck(rep.get("heading_fresh") == "11", "heading fresh on every measurement")
     ck(rep.get("setpoint_heading_ok") == "1", "set point heading 180 deg = -pi wrapped")
     ck(rep.get("feedback_failed_thr1") == "1", "thruster_feedback_t shows FAULT_FAILED on index 1")
     col = {name: i for i, name in enumerate(header)}
