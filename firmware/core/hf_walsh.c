@@ -112,36 +112,20 @@ static void fwht_real(hf_real_t *v, uint32_t n)
     }
 }
 
-/* Integer version. The caller guarantees sum_i |v_i| < 2^31: every intermediate value is a
- * signed partial sum of the inputs, so no addition can overflow. */
-static inline void fwht_i32(int32_t *v, uint32_t n)
+/* 64-bit version: the Q31 allocation (|sum| <= 2 d 2^31) and its achieved tau (<= n 2^31). */
+static inline void fwht_i64(int64_t *v, uint32_t n)
 {
-    if (n == 4U) { /* unrolled: the common ROV case */
-        const int32_t a = v[0] + v[1];
-        const int32_t b = v[0] - v[1];
-        const int32_t c = v[2] + v[3];
-        const int32_t e = v[2] - v[3];
+    if (n == 4U) { /* written out: the ROV case */
+        const int64_t a = v[0] + v[1];
+        const int64_t b = v[0] - v[1];
+        const int64_t c = v[2] + v[3];
+        const int64_t e = v[2] - v[3];
         v[0] = a + c;
         v[1] = b + e;
         v[2] = a - c;
         v[3] = b - e;
         return;
     }
-    for (uint32_t len = 1U; len < n; len <<= 1) {
-        for (uint32_t i = 0; i < n; i += len << 1) {
-            for (uint32_t j = i; j < i + len; ++j) {
-                const int32_t a = v[j];
-                const int32_t b = v[j + len];
-                v[j] = a + b;
-                v[j + len] = a - b;
-            }
-        }
-    }
-}
-
-/* 64-bit version for the achieved-tau transform of Q31 thrusts (|sum| <= n 2^31). */
-static void fwht_i64(int64_t *v, uint32_t n)
-{
     for (uint32_t len = 1U; len < n; len <<= 1) {
         for (uint32_t i = 0; i < n; i += len << 1) {
             for (uint32_t j = i; j < i + len; ++j) {
@@ -172,27 +156,6 @@ static inline void zero_real(hf_real_t *v, uint32_t n)
     default:
         for (uint32_t i = 0; i < n; ++i) {
             v[i] = HF_R(0.0);
-        }
-        return;
-    }
-}
-
-static inline void zero_i32(int32_t *v, uint32_t n)
-{
-    switch (n) {
-    case 4U:
-        for (uint32_t i = 0; i < 4U; ++i) {
-            v[i] = 0;
-        }
-        return;
-    case 8U:
-        for (uint32_t i = 0; i < 8U; ++i) {
-            v[i] = 0;
-        }
-        return;
-    default:
-        for (uint32_t i = 0; i < n; ++i) {
-            v[i] = 0;
         }
         return;
     }
@@ -365,11 +328,7 @@ static hf_status_t finish_init(hf_walsh_t *self, uint32_t n, uint32_t d, hf_real
     /* Fixed point (hf_walsh.h, hf_walsh_fixed_t). */
     hf_walsh_fixed_t *fx = &self->fixed;
     fx->f_full_N = f_full;
-    uint32_t g = 0;
-    while ((1U << g) <= 2U * d) {
-        ++g;
-    }
-    fx->guard = g;
+    fx->guard = 0; /* int64 sums: exact, no pre-shift */
     for (uint32_t j = 0; j < d; ++j) {
         fx->cap[j] = (hf_real_t)n * hf_fabs(self->q[j]) * f_full;
         fx->neg[j] = self->q[j] < HF_R(0.0) ? -1 : 0;
@@ -934,43 +893,43 @@ bool hf_walsh_q31_supported(const hf_walsh_t *self)
                                                    self->n_failed == 1U && self->n - self->d == 1U);
 }
 
-/* Conditional negation by a mask m in {0, -1}: (x ^ m) - m. Used only on values bounded by
- * 2^(31-g), so -x never overflows. */
-static inline int32_t cond_neg(int32_t x, int32_t m)
+/* Conditional negation by a mask m in {0, -1}: (x ^ m) - m. Used on int64 values below
+ * 2 d 2^31 in magnitude, so -x never overflows. */
+static inline int64_t cond_neg64(int64_t x, int64_t m)
 {
     return (x ^ m) - m;
 }
 
-/* The integer allocation in Q(31-g): v = H v0, thrust i is v[i] * 2^g in Q31 (may exceed the
- * Q31 range: the callers saturate). Supported failure sets only. */
-static void alloc_q31_core(const hf_walsh_t *self, const q31_t *tau_q, int32_t *v)
+/* The integer allocation, exact: v_i = f_i / f_full in units of 2^-31 (may exceed the Q31
+ * range: the callers saturate). Supported failure sets only. */
+static inline void alloc_q31_core(const hf_walsh_t *self, const q31_t *tau_q, int64_t *v)
 {
     const uint32_t n = self->n;
-    const uint32_t g = self->fixed.guard;
     const hf_walsh_fixed_t *fx = &self->fixed;
-    /* v[had_j] = sign(q_j) tau_q_j in Q(31-g) (rounded shift by the g guard bits): with
-     * cap_j = n |q_j| f_full the scalings 1/(n q_j) of eq. 13 reduce to the sign. Since
-     * 2^g > 2d, every |f*_i| <= d 2^(31-g) and the failure term below keeps |f_i| < 2^31. */
+    /* v[had_j] = sign(q_j) tau_q_j: with cap_j = n |q_j| f_full the scalings 1/(n q_j) of
+     * eq. 13 reduce to the sign. |f*_i| <= d 2^31 and |f_i| <= 2 d 2^31 below. */
     if (n == 4U) {
         /* Per Hadamard position: row, sign mask, keep mask (0 at the null position). */
         const uint8_t *ix = self->perm_idx;
         for (uint32_t h = 0; h < 4U; ++h) {
-            v[h] = cond_neg(hf_q31_shr_round(tau_q[ix[h]], g), fx->perm_neg[h]) & fx->perm_keep[h];
+            v[h] = cond_neg64((int64_t)tau_q[ix[h]], fx->perm_neg[h]) & fx->perm_keep[h];
         }
-        fwht_i32(v, 4U);
+        fwht_i64(v, 4U);
     } else {
-        zero_i32(v, n);
-        for (uint32_t j = 0; j < self->d; ++j) {
-            v[self->had[j]] = cond_neg(hf_q31_shr_round(tau_q[j], g), fx->neg[j]);
+        for (uint32_t i = 0; i < n; ++i) {
+            v[i] = 0;
         }
-        fwht_i32(v, n);
+        for (uint32_t j = 0; j < self->d; ++j) {
+            v[self->had[j]] = cond_neg64((int64_t)tau_q[j], fx->neg[j]);
+        }
+        fwht_i64(v, n);
     }
     if (self->mode == HF_WALSH_MODE_NULLSPACE) {
         /* One failure k, n - d = 1 (eq. 16): f = f* - f*_k c with c_i = w_{N,i} w_{N,k} = +-1,
          * i.e. one addition or subtraction per thruster (sign masks); f_k = f*_k - f*_k = 0. */
-        const int32_t fk = v[self->failed_idx[0]];
+        const int64_t fk = v[self->failed_idx[0]];
         for (uint32_t i = 0; i < n; ++i) {
-            v[i] -= cond_neg(fk, fx->fail_neg[i]);
+            v[i] -= cond_neg64(fk, fx->fail_neg[i]);
         }
     }
 }
@@ -978,16 +937,16 @@ static void alloc_q31_core(const hf_walsh_t *self, const q31_t *tau_q, int32_t *
 void hf_walsh_alloc_q31(const hf_walsh_t *self, const q31_t *tau_q, q31_t *f_q)
 {
     const uint32_t n = self->n;
+    int64_t v[HF_WALSH_MAX_N];
     if (!hf_walsh_q31_supported(self)) {
         for (uint32_t i = 0; i < n; ++i) {
             f_q[i] = 0;
         }
         return;
     }
-    int32_t v[HF_WALSH_MAX_N];
     alloc_q31_core(self, tau_q, v);
     for (uint32_t i = 0; i < n; ++i) {
-        f_q[i] = hf_q31_shl_sat(v[i], self->fixed.guard);
+        f_q[i] = hf_sat_q31(v[i]);
     }
 }
 
@@ -1031,13 +990,13 @@ void hf_walsh_step_q31(hf_walsh_t *self, const q31_t *tau_q, hf_walsh_q31_output
         out->used_real = true;
         return;
     }
-    int32_t v[HF_WALSH_MAX_N];
+    int64_t v[HF_WALSH_MAX_N];
     alloc_q31_core(self, tau_q, v);
     hf_mask_t sat = 0;
     for (uint32_t i = 0; i < n; ++i) {
         /* Clamp the unsaturated value, so that hitting the Q31 range (the full scale) is
          * reported like hitting a thruster limit. */
-        const int64_t wide = (int64_t)v[i] * ((int64_t)1 << fx->guard);
+        const int64_t wide = v[i];
         const int64_t lo = -(int64_t)fx->lim_rev[i];
         const int64_t hi = (int64_t)fx->lim_fwd[i];
         if (wide > hi || wide < lo) {

@@ -140,14 +140,18 @@ typedef struct {
 ///    the layout can give in axis j alone when every thruster gives f_full_N. With this choice
 ///    the d scalings of eq. 13 become exact sign flips, f_q = H v with v[had_j] =
 ///    sign(q_j) tau_q_j (f_i / f_full = sum_j w_{r_j,i} sign(q_j) tau_j / cap_j), and the whole
-///    allocation is shifts and additions.
-///  - guard bits g (2^g > 2 d): u_j is held in Q(31-g) so that the Walsh-Hadamard sums and
-///    the one-failure correction never overflow int32; the result is shifted back with
-///    saturation. Rounding: |f_q - f_ref| <= d 2^(g-1) LSB (nominal), d 2^g LSB (one failure).
+///    allocation is additions and sign masks.
+///  - exactness: the sums are formed in int64 (|f_i| <= 2 d 2^31 with one failure, far below
+///    2^63) and saturated to Q31 once at the end, so within the Q31 range f_q is the exact
+///    integer sum_j +-tau_q_j: no rounding at all (the test measures < 0.01 LSB against a
+///    double reference). Beyond it f_q saturates to HF_Q31_MAX / HF_Q31_MIN, never wraps.
 typedef struct {
-    hf_real_t f_full_N;                ///< thrust full scale (Q31 1.0), N
-    hf_real_t cap[HF_WALSH_MAX_D];     ///< tau full scale per axis (Q31 1.0), units of T's rows
-    uint32_t guard;                    ///< guard bits g
+    hf_real_t f_full_N;            ///< thrust full scale (Q31 1.0), N
+    hf_real_t cap[HF_WALSH_MAX_D]; ///< tau full scale per axis (Q31 1.0), units of T's rows
+    /// Guard bits: right shift of tau_q before the integer sums. 0: the sums are int64 and
+    /// exact, so none is needed (kept so that error bounds written as d 2^(guard-1) LSB stay
+    /// valid; the measured error is below 0.01 LSB).
+    uint32_t guard;
     q31_t lim_fwd[HF_WALSH_MAX_N];     ///< max_fwd_N / f_full_N, Q31
     q31_t lim_rev[HF_WALSH_MAX_N];     ///< max_rev_N / f_full_N, Q31 (a magnitude)
     int32_t neg[HF_WALSH_MAX_D];       ///< 0 or -1: sign mask of q_j

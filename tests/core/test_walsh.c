@@ -748,10 +748,10 @@ static void run_q31_vs_double(const wref_layout_t *L, int32_t fail_k, uint32_t t
                               double *max_err_lsb)
 {
     const uint32_t d = L->d, n = L->n;
-    /* d roundings of half an LSB of Q(31-g) (2d with the failure term), plus 1e-3 LSB for the
-     * double reference's own rounding */
-    const double tol =
-        (double)d * (double)(1U << g_w.fixed.guard) * (fail_k >= 0 ? 1.0 : 0.5) + 1e-3;
+    /* The integer path is exact (int64 sums, one saturation at the end): the only difference
+     * allowed is the double reference's own rounding (T built from cos/sin), far below 0.01
+     * LSB. */
+    const double tol = 0.01;
     double emax = 0.0;
     for (uint32_t trial = 0; trial < trials; ++trial) {
         q31_t tau_q[HF_WALSH_MAX_D], f_q[HF_WALSH_MAX_N];
@@ -802,8 +802,8 @@ static void test_walsh__q31_matches_double_over_100k_demands(void **state)
         assert_true(hf_walsh_q31_supported(&g_w));
         double emax = 0.0;
         run_q31_vs_double(L, -1, k == 0 ? 120000U : 40000U, &emax);
-        printf("[q31] %-7s nominal: max |f_q31 - f_double| = %.1f LSB (bound %u)\n", L->name, emax,
-               L->d * (1U << g_w.fixed.guard) / 2U);
+        printf("[q31] %-7s nominal: max |f_q31 - f_double| = %.2g LSB (%u demands)\n", L->name,
+               emax, k == 0 ? 120000U : 40000U);
     }
 }
 
@@ -818,8 +818,9 @@ static void test_walsh__q31_one_failure_with_additions_matches_double(void **sta
         assert_true(hf_walsh_q31_supported(&g_w));
         double emax = 0.0;
         run_q31_vs_double(L, k, 30000U, &emax);
-        printf("[q31] rov_x thruster %d failed: max err = %.1f LSB (bound %u)\n", k, emax,
-               L->d * (1U << g_w.fixed.guard));
+        printf(
+            "[q31] rov_x thruster %d failed: max |f_q31 - f_double| = %.2g LSB (30000 demands)\n",
+            k, emax);
     }
 }
 
@@ -834,8 +835,8 @@ static void test_walsh__q31_saturates_at_and_beyond_capacity(void **state)
     /* Pure surge at full capacity: every thrust is +-1 (saturated to MAX / MIN). */
     q31_t tau_q[3] = {HF_Q31_MAX, 0, 0}, f_q[4];
     hf_walsh_alloc_q31(&g_w, tau_q, f_q);
-    assert_true(f_q[0] >= HF_Q31_MAX - 8 && f_q[1] >= HF_Q31_MAX - 8);
-    assert_true(f_q[2] <= HF_Q31_MIN + 8 && f_q[3] <= HF_Q31_MIN + 8);
+    assert_true(f_q[0] == HF_Q31_MAX && f_q[1] == HF_Q31_MAX);
+    assert_true(f_q[2] == -HF_Q31_MAX && f_q[3] == -HF_Q31_MAX);
     tau_q[0] = HF_Q31_MIN;
     hf_walsh_alloc_q31(&g_w, tau_q, f_q);
     assert_int_equal(f_q[0], HF_Q31_MIN);
@@ -850,7 +851,7 @@ static void test_walsh__q31_saturates_at_and_beyond_capacity(void **state)
         q31_reference(L, tau_q, -1, ref);
         hf_walsh_alloc_q31(&g_w, tau_q, f_q);
         for (uint32_t i = 0; i < 4; ++i) {
-            assert_true(fabs((double)f_q[i] - ref[i]) <= 12.0);
+            assert_true(fabs((double)f_q[i] - ref[i]) <= 0.01);
         }
     }
     /* With one failure the correction doubles the range; still saturates. */
@@ -863,7 +864,7 @@ static void test_walsh__q31_saturates_at_and_beyond_capacity(void **state)
         q31_reference(L, tau_q, 1, ref);
         hf_walsh_alloc_q31(&g_w, tau_q, f_q);
         for (uint32_t i = 0; i < 4; ++i) {
-            assert_true(fabs((double)f_q[i] - ref[i]) <= 24.0);
+            assert_true(fabs((double)f_q[i] - ref[i]) <= 0.01);
         }
         assert_int_equal(f_q[1], 0);
     }
@@ -917,7 +918,7 @@ static void test_walsh__q31_step_clamps_and_reports_achieved_tau(void **state)
             }
             if (out.saturated == 0U) { /* unsaturated: the demand is met to the f rounding */
                 for (uint32_t r = 0; r < 3; ++r) {
-                    assert_true(fabs((double)out.tau_achieved[r] - (double)tau_q[r]) <= 32.0);
+                    assert_true(fabs((double)out.tau_achieved[r] - (double)tau_q[r]) <= 1.0);
                 }
             }
         }
