@@ -300,27 +300,27 @@ static void allocate(hf_controller_t *self, const hf_real_t tau[HF_DOF], hf_mask
 {
     hf_controller_status_t *st = &out->st;
     if (self->use_walsh) {
-        hf_walsh_output_t wo;
-        hf_walsh_step(&self->walsh, tau, &wo);
+        hf_walsh_output_t *wo = &self->walsh_out;
+        hf_walsh_step(&self->walsh, tau, wo);
         for (uint32_t c = 0; c < HF_MAX_GEN; ++c) {
-            out->f[c] = c < self->walsh.n ? wo.f_N[c] : HF_R(0.0);
+            out->f[c] = c < self->walsh.n ? wo->f_N[c] : HF_R(0.0);
         }
         for (unsigned j = 0; j < HF_DOF; ++j) {
-            st->tau_achieved[j] = wo.tau_achieved[j];
+            st->tau_achieved[j] = wo->tau_achieved[j];
         }
-        st->alloc_flags = (wo.saturated != 0U ? HF_MP_FLAG_SATURATED : 0U) |
-                          (wo.status == HF_E_UNDERACTUATED ? HF_MP_FLAG_UNDERACTUATED : 0U) |
-                          (wo.status == HF_E_ARG ? HF_MP_FLAG_BAD_INPUT : 0U);
+        st->alloc_flags = (wo->saturated != 0U ? HF_MP_FLAG_SATURATED : 0U) |
+                          (wo->status == HF_E_UNDERACTUATED ? HF_MP_FLAG_UNDERACTUATED : 0U) |
+                          (wo->status == HF_E_ARG ? HF_MP_FLAG_BAD_INPUT : 0U);
     } else {
-        hf_minpower_output_t mo;
-        hf_minpower_step(&self->mp, tau, ready, &mo);
+        hf_minpower_output_t *mo = &self->mp_out;
+        hf_minpower_step(&self->mp, tau, ready, mo);
         for (uint32_t c = 0; c < HF_MAX_GEN; ++c) {
-            out->f[c] = c < mo.m ? mo.f[c] : HF_R(0.0);
+            out->f[c] = c < mo->m ? mo->f[c] : HF_R(0.0);
         }
         for (unsigned j = 0; j < HF_DOF; ++j) {
-            st->tau_achieved[j] = mo.tau_achieved[j];
+            st->tau_achieved[j] = mo->tau_achieved[j];
         }
-        st->alloc_flags = mo.flags;
+        st->alloc_flags = mo->flags;
     }
     bool short_any = false;
     for (unsigned j = 0; j < HF_DOF; ++j) {
@@ -415,9 +415,10 @@ static void depth_control(hf_controller_t *self, hf_mask_t ready, hf_controller_
 void hf_controller_step(hf_controller_t *self, const hf_controller_input_t *in,
                         hf_controller_output_t *out)
 {
+    /* A zero status from static storage, not a stack temporary. */
+    static const hf_controller_status_t k_zero_status;
     hf_controller_status_t *st = &out->st;
-    const hf_controller_status_t zst = {0};
-    *st = zst;
+    *st = k_zero_status;
     zero_commands(self, out);
     if (!self->configured) {
         return;

@@ -130,6 +130,9 @@ typedef struct {
     hf_walsh_t walsh;
     hf_minpower_t mp;
     hf_thrmap_t map;
+    /* allocator outputs: workspace (kept off the stack) */
+    hf_walsh_output_t walsh_out;
+    hf_minpower_output_t mp_out;
     /* vessel data used per tick */
     hf_real_t cp[2];
     hf_real_t mass[HF_DOF], damp[HF_DOF];
