@@ -158,9 +158,11 @@ TEST(plant_hull, test_current__tanker_drifts_to_the_current_velocity)
         Environment e;
         e.current_speed_m_s = 1.1;
         e.current_from_rad = from_deg * kPi / 180.0;
-        Plant p = make(tanker_data(), e, 0.5);
-        for (int i = 0; i < 4000; ++i) {
-            p.step(1.0);
+        // a 1.8e8 kg hull pulled by 50 kN of drag: the last per cent takes days (the linear
+        // D(0) time constant is (m - X_udot) / -X_u = 4.7e4 s); 5 simulated days
+        Plant p = make(tanker_data(), e, 1.0);
+        for (int i = 0; i < 5 * 24 * 36; ++i) {
+            p.step(100.0);
         }
         const State s = p.state();
         // velocity over ground in NED; the current goes to from + 180 deg
