@@ -184,8 +184,8 @@ typedef struct {
     hf_mask_t failed;     ///< read-only: current failure set
     uint32_t n_failed;
     uint8_t failed_idx[HF_WALSH_MAX_N];
-    /// NULLSPACE: f = f* + E f*_F with E = W_N^T lambda-map (n x |F|, see hf_walsh.c); one
-    /// failure k: f = f* - f*_k c with c = -E[:, 0] (c_k = 1). FALLBACK: f = K tau (n x d).
+    /// NULLSPACE: f = f* + E f*_F, E = -W_N^T A^T (A A^T)^-1 with A = W_N[:,F]^T (n x |F|);
+    /// one failure k: f = f* - f*_k c with c = -E[:, 0] (c_k = 1). FALLBACK: f = K tau (n x d).
     hf_real_t emat[HF_WALSH_MAX_N][HF_WALSH_MAX_N];
     hf_real_t corr1[HF_WALSH_MAX_N];
     hf_real_t kmat[HF_WALSH_MAX_N][HF_WALSH_MAX_D];
@@ -268,9 +268,10 @@ void hf_walsh_step(hf_walsh_t *self, const hf_real_t *tau, hf_walsh_output_t *ou
 bool hf_walsh_q31_supported(const hf_walsh_t *self);
 
 /// Fixed-point allocation: tau_q[d] in Q31 of fixed.cap[j] -> f_q[n] in Q31 of
-/// fixed.f_full_N. Integer shifts, additions and sign masks only; every edge saturates
-/// (tau at or beyond capacity gives saturated, never wrapped, thrusts). No limits applied.
-/// Supported sets only (hf_walsh_q31_supported); otherwise f_q = 0.
+/// fixed.f_full_N. Integer additions and sign masks only (int64 sums, at most
+/// n log2 n + n of them), exact within the Q31 range; every edge saturates (tau at or beyond
+/// capacity gives saturated, never wrapped, thrusts). No limits applied. Supported sets only
+/// (hf_walsh_q31_supported); otherwise f_q = 0.
 void hf_walsh_alloc_q31(const hf_walsh_t *self, const q31_t *tau_q, q31_t *f_q);
 
 /// Fixed-point full step: hf_walsh_alloc_q31 + clamp to the per-thruster limits + achieved
