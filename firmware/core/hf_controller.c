@@ -139,7 +139,8 @@ hf_status_t hf_controller_init(hf_controller_t *self, const hf_vessel_t *vessel,
         const hf_alloc_method_t am = vessel->alloc_method;
         self->use_walsh = false;
         if (am == HF_ALLOC_WALSH || am == HF_ALLOC_AUTO) {
-            const hf_status_t ws = hf_walsh_init_cfgmat(&self->walsh, &self->cm, vessel, NULL);
+            const hf_status_t ws =
+                hf_walsh_init_cfgmat(&self->alloc.walsh.w, &self->cm, vessel, NULL);
             if (ws == HF_OK) {
                 self->use_walsh = true;
             } else if (am == HF_ALLOC_WALSH) {
@@ -147,7 +148,7 @@ hf_status_t hf_controller_init(hf_controller_t *self, const hf_vessel_t *vessel,
             }
         }
         if (st == HF_OK && !self->use_walsh) {
-            st = hf_minpower_init(&self->mp, vessel, &cfg->mp);
+            st = hf_minpower_init(&self->alloc.mp.m, vessel, &cfg->mp);
         }
     }
     if (st == HF_OK) {
@@ -181,9 +182,9 @@ void hf_controller_reset(hf_controller_t *self)
     hf_pid_reset(&self->pid);
     hf_pid_reset(&self->depth_pid);
     if (self->use_walsh) {
-        hf_walsh_reset(&self->walsh);
+        hf_walsh_reset(&self->alloc.walsh.w);
     } else {
-        hf_minpower_reset(&self->mp);
+        hf_minpower_reset(&self->alloc.mp.m);
     }
     hf_thrmap_reset(&self->map);
     const hf_real_t zero[HF_DOF] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
@@ -300,10 +301,10 @@ static void allocate(hf_controller_t *self, const hf_real_t tau[HF_DOF], hf_mask
 {
     hf_controller_status_t *st = &out->st;
     if (self->use_walsh) {
-        hf_walsh_output_t *wo = &self->walsh_out;
-        hf_walsh_step(&self->walsh, tau, wo);
+        hf_walsh_output_t *wo = &self->alloc.walsh.out;
+        hf_walsh_step(&self->alloc.walsh.w, tau, wo);
         for (uint32_t c = 0; c < HF_MAX_GEN; ++c) {
-            out->f[c] = c < self->walsh.n ? wo->f_N[c] : HF_R(0.0);
+            out->f[c] = c < self->alloc.walsh.w.n ? wo->f_N[c] : HF_R(0.0);
         }
         for (unsigned j = 0; j < HF_DOF; ++j) {
             st->tau_achieved[j] = wo->tau_achieved[j];
@@ -312,8 +313,8 @@ static void allocate(hf_controller_t *self, const hf_real_t tau[HF_DOF], hf_mask
                           (wo->status == HF_E_UNDERACTUATED ? HF_MP_FLAG_UNDERACTUATED : 0U) |
                           (wo->status == HF_E_ARG ? HF_MP_FLAG_BAD_INPUT : 0U);
     } else {
-        hf_minpower_output_t *mo = &self->mp_out;
-        hf_minpower_step(&self->mp, tau, ready, mo);
+        hf_minpower_output_t *mo = &self->alloc.mp.out;
+        hf_minpower_step(&self->alloc.mp.m, tau, ready, mo);
         for (uint32_t c = 0; c < HF_MAX_GEN; ++c) {
             out->f[c] = c < mo->m ? mo->f[c] : HF_R(0.0);
         }
@@ -434,7 +435,7 @@ void hf_controller_step(hf_controller_t *self, const hf_controller_input_t *in,
         }
         if (self->use_walsh) {
             const uint64_t failed_cols = hf_cfgmat_columns_of(&self->cm, all & ~ready);
-            (void)hf_walsh_set_failed(&self->walsh, (hf_mask_t)failed_cols);
+            (void)hf_walsh_set_failed(&self->alloc.walsh.w, (hf_mask_t)failed_cols);
         }
         self->last_ready = ready;
         self->have_last_ready = true;

@@ -117,7 +117,8 @@ typedef struct {
     hf_controller_status_t st;
 } hf_controller_output_t;
 
-/// Controller state: every sub-module's state, no pointers. About 16 kB in double.
+/// Controller state: every sub-module's state, no pointers. About 24 kB in double, 13 kB in float
+/// (the two allocators share a union).
 typedef struct {
     hf_controller_config_t cfg;
     bool configured;
@@ -127,12 +128,18 @@ typedef struct {
     hf_pid_t pid;
     hf_pid_t depth_pid;
     bool use_walsh;
-    hf_walsh_t walsh;
-    hf_minpower_t mp;
+    /// The one allocator in use (use_walsh selects the member) and its output workspace.
+    union {
+        struct {
+            hf_walsh_t w;
+            hf_walsh_output_t out;
+        } walsh;
+        struct {
+            hf_minpower_t m;
+            hf_minpower_output_t out;
+        } mp;
+    } alloc;
     hf_thrmap_t map;
-    /* allocator outputs: workspace (kept off the stack) */
-    hf_walsh_output_t walsh_out;
-    hf_minpower_output_t mp_out;
     /* vessel data used per tick */
     hf_real_t cp[2];
     hf_real_t mass[HF_DOF], damp[HF_DOF];
