@@ -61,16 +61,18 @@ hf_status_t hf_walsh_matrix(uint32_t log2n, int8_t w[HF_WALSH_MAX_N][HF_WALSH_MA
 /* v <- H_n v: n log2 n additions/subtractions, no multiplies. H_{2^p} is the Kronecker
  * product of p copies of H_2, so the stages (one per index bit) can be grouped freely:
  * radix-4 blocks (H_4 on two index bits) give straight-line code for n = 4, 8, 16. */
-static inline void fwht4_s(hf_real_t *v, uint32_t st)
+static inline void fwht4_s(hf_real_t *v, size_t st)
 {
+    const size_t s2 = st + st;
+    const size_t s3 = s2 + st;
     const hf_real_t a = v[0] + v[st];
     const hf_real_t b = v[0] - v[st];
-    const hf_real_t c = v[2U * st] + v[3U * st];
-    const hf_real_t e = v[2U * st] - v[3U * st];
+    const hf_real_t c = v[s2] + v[s3];
+    const hf_real_t e = v[s2] - v[s3];
     v[0] = a + c;
     v[st] = b + e;
-    v[2U * st] = a - c;
-    v[3U * st] = b - e;
+    v[s2] = a - c;
+    v[s3] = b - e;
 }
 
 static void fwht_real(hf_real_t *v, uint32_t n)
