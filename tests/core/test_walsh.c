@@ -423,6 +423,33 @@ static void test_walsh__underactuated_rov_uses_prioritised_least_squares(void **
     assert_true(g_w.err.underactuated > 0U);
 }
 
+static void test_walsh__fallback_priority_is_configurable(void **state)
+{
+    (void)state;
+    const wref_layout_t *L = ref_by_name("rov_x");
+    cfg_from_ref(&g_cfg, L, 0.0);
+    assert_int_equal(g_cfg.priority[0], 2); /* default: yaw, sway, surge */
+    assert_int_equal(g_cfg.priority[1], 1);
+    assert_int_equal(g_cfg.priority[2], 0);
+    /* Surge first, then sway: with No.1 and No.2 failed the two aft thrusters give
+     * X = -c (f3 + f4) and Y = s (f4 - f3) independently, and yaw follows: N = -(m / s) Y. */
+    g_cfg.priority[0] = 0;
+    g_cfg.priority[1] = 1;
+    g_cfg.priority[2] = 2;
+    assert_int_equal(hf_walsh_init(&g_w, &g_cfg), HF_OK);
+    assert_int_equal(hf_walsh_set_failed(&g_w, 0x3U), HF_E_UNDERACTUATED);
+    const double c = cos(PI / 4.0), sn = sin(PI / 4.0), m = 0.5 * sn - 0.25 * c;
+    for (uint32_t s = 0; s < WREF_NTAU; ++s) {
+        hf_real_t tau[3];
+        tau_of(L, s, tau);
+        hf_walsh_output_t out;
+        hf_walsh_step(&g_w, tau, &out);
+        assert_int_equal(out.status, HF_E_UNDERACTUATED);
+        const double want[3] = {(double)tau[0], (double)tau[1], -(m / sn) * (double)tau[1]};
+        assert_vec_near(out.tau_achieved, want, 3, 1.0, "surge-first fallback");
+    }
+}
+
 static void test_walsh__too_many_failures_report_underactuated_with_finite_output(void **state)
 {
     (void)state;
@@ -854,6 +881,25 @@ static void test_walsh__q31_saturates_at_and_beyond_capacity(void **state)
             assert_true(fabs((double)f_q[i] - ref[i]) <= 0.01);
         }
     }
+    /* A real demand beyond capacity converts to full scale (hf_q31_from_real saturates). */
+    tau_q[0] = hf_q31_from_real(HF_R(3.0) * g_w.fixed.cap[0] / g_w.fixed.cap[0]); /* 3 cap */
+    tau_q[1] = hf_q31_from_real(-HF_R(5.0));
+    tau_q[2] = 0;
+    assert_int_equal(tau_q[0], HF_Q31_MAX);
+    assert_int_equal(tau_q[1], HF_Q31_MIN);
+    hf_walsh_alloc_q31(&g_w, tau_q, f_q);
+    {
+        double ref[4];
+        q31_reference(L, tau_q, -1, ref);
+        for (uint32_t i = 0; i < 4; ++i) {
+            assert_true(fabs((double)f_q[i] - ref[i]) <= 0.01);
+        }
+        /* rows X = [1 1 -1 -1], Y = [1 -1 -1 1]: MAX + MIN = -1, MAX - MIN saturates, ... */
+        assert_int_equal(f_q[0], -1);
+        assert_int_equal(f_q[1], HF_Q31_MAX);
+        assert_int_equal(f_q[2], 1);
+        assert_int_equal(f_q[3], HF_Q31_MIN);
+    }
     /* With one failure the correction doubles the range; still saturates. */
     assert_int_equal(hf_walsh_set_failed(&g_w, 0x2U), HF_OK);
     for (uint32_t m = 0; m < 8; ++m) {
@@ -969,6 +1015,7 @@ int main(void)
         cmocka_unit_test(test_walsh__every_single_failure_keeps_tau_with_failed_thrust_zero),
         cmocka_unit_test(test_walsh__two_failures_on_8x6_handled_or_refused_as_the_maths_says),
         cmocka_unit_test(test_walsh__underactuated_rov_uses_prioritised_least_squares),
+        cmocka_unit_test(test_walsh__fallback_priority_is_configurable),
         cmocka_unit_test(test_walsh__too_many_failures_report_underactuated_with_finite_output),
         cmocka_unit_test(test_walsh__set_failed_rejects_bad_masks_and_reset_restores),
         cmocka_unit_test(test_walsh__init_from_cfgmat_rov_matches_reference),
