@@ -251,6 +251,32 @@ static void to_norm(const hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_r
     tn[2] = tau[2] / (self->f_ref * self->l_ref);
 }
 
+/* Per-axis upper bound of what the ready thrusters can produce (sum of each thruster's largest
+ * contribution to the axis), normalised like to_norm. A demand beyond it is infeasible in that
+ * axis whatever the others do, so clamping to it changes no answer; it keeps the bisection's
+ * 2^-HF_MP_BISECT resolution relative to the capacity instead of to an absurd demand. */
+static void axis_capacity(const hf_minpower_t *self, hf_real_t cap[HF_DOF])
+{
+    hf_real_t c[HF_DOF] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (((self->ready >> i) & 1U) == 0U || self->T.thr_ncol[i] == 0U) {
+            continue;
+        }
+        const uint32_t j = self->T.thr_col[i];
+        const hf_real_t fmax = hf_max(self->max_fwd[i], self->max_rev[i]);
+        for (uint32_t r = 0; r < HF_DOF; ++r) {
+            hf_real_t g = hf_fabs(self->T.t[r][j]);
+            if (self->T.thr_ncol[i] == 2U) {
+                const hf_real_t a = self->T.t[r][j];
+                const hf_real_t b = self->T.t[r][j + 1U];
+                g = hf_sqrt(a * a + b * b);
+            }
+            c[r] += g * fmax;
+        }
+    }
+    to_norm(self, c, cap);
+}
+
 static hf_real_t inf_norm3(const hf_real_t v[HF_DOF])
 {
     return hf_max(hf_max(hf_fabs(v[0]), hf_fabs(v[1])), hf_fabs(v[2]));
@@ -1119,6 +1145,23 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
          * lowest priority) whose removal makes the rest feasible, then bisect on its scale.
          * Under-actuated: the projected demand is scaled as a whole (it must stay in range). */
         hf_real_t t[HF_DOF] = {target[0], target[1], target[2]};
+        hf_real_t cap[HF_DOF];
+        axis_capacity(self, cap);
+        if (self->rank == HF_DOF) {
+            for (uint32_t r = 0; r < HF_DOF; ++r) {
+                t[r] = hf_clamp(t[r], -cap[r], cap[r]);
+            }
+        } else { /* keep the projected demand in the range of T: scale it as a whole */
+            hf_real_t sc = HF_R(1.0);
+            for (uint32_t r = 0; r < HF_DOF; ++r) {
+                if (hf_fabs(t[r]) > cap[r]) {
+                    sc = hf_min(sc, cap[r] / hf_fabs(t[r]));
+                }
+            }
+            for (uint32_t r = 0; r < HF_DOF; ++r) {
+                t[r] *= sc;
+            }
+        }
         bool done = false;
         const uint32_t n_axes = self->rank < HF_DOF ? 1U : HF_DOF;
         for (uint32_t kr = 0; kr < n_axes && !done; ++kr) {

@@ -619,6 +619,33 @@ static void test_minpower__nan_demand_gives_zero_thrust_and_flag(void **state)
     }
 }
 
+/* An absurd demand (1e12 N, far beyond any capacity) must give the same saturated answer as a
+ * merely too-large one: the yielding axis is searched relative to the capacity, not to the
+ * demand (a bisection on [0, 1e12] at 2^-12 resolution would otherwise return zero thrust). */
+static void test_minpower__absurd_demand_gives_capacity_not_zero(void **state)
+{
+    (void)state;
+    hf_vessel_t v;
+    hf_minpower_t mp;
+    hf_minpower_output_t big;
+    hf_minpower_output_t huge;
+    tanker(&v);
+    assert_int_equal(hf_minpower_init(&mp, &v, NULL), HF_OK);
+    for (uint32_t a = 0; a < HF_DOF; ++a) {
+        hf_real_t t_big[HF_DOF] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
+        hf_real_t t_huge[HF_DOF] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
+        t_big[a] = a == 2U ? HF_R(1.0e9) : HF_R(1.0e7); /* ~5x the capacity of the axis */
+        t_huge[a] = a == 2U ? HF_R(1.0e15) : HF_R(1.0e12);
+        hf_minpower_step(&mp, t_big, 0x3FU, &big);
+        hf_minpower_step(&mp, t_huge, 0x3FU, &huge);
+        assert_true((huge.flags & HF_MP_FLAG_INFEASIBLE) != 0U);
+        assert_true(big.tau_achieved[a] > HF_R(0.0));
+        /* within 1 % of each other (both are the axis capacity to 2^-12 of the bound) */
+        assert_true(hf_fabs(huge.tau_achieved[a] - big.tau_achieved[a]) <=
+                    HF_R(0.01) * big.tau_achieved[a]);
+    }
+}
+
 static void test_minpower__underactuated_tunnels_only_keep_yaw_and_sway(void **state)
 {
     (void)state;
@@ -686,6 +713,7 @@ int main(void)
         cmocka_unit_test(test_minpower__failed_thruster_and_power_group_excluded_in_same_call),
         cmocka_unit_test(test_minpower__factors_rebuilt_only_when_mask_or_limits_change),
         cmocka_unit_test(test_minpower__nan_demand_gives_zero_thrust_and_flag),
+        cmocka_unit_test(test_minpower__absurd_demand_gives_capacity_not_zero),
         cmocka_unit_test(test_minpower__underactuated_tunnels_only_keep_yaw_and_sway),
         cmocka_unit_test(test_minpower__init_rejects_bad_configuration),
     };
