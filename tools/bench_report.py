@@ -316,6 +316,9 @@ def main():
     print(text)
     print()
     print(summary)
+    for c in cases:
+        if c["check"] != "ok":
+            print(f"CHECK {c['check']}: {c['name']}: {c['note']}")
     for e in errors:
         print("ERROR: " + e)
 
