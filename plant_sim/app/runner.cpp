@@ -368,12 +368,13 @@ class RunnerImpl
         const int a = m->action;
         const bool action_ok = a >= static_cast<int>(FaultAction::Fail) &&
                                a <= static_cast<int>(FaultAction::FeedbackLost);
-        const bool sensor_ok = m->sensor >= holdfast::fault_injection_t::SENSOR_NONE &&
-                               m->sensor <= holdfast::fault_injection_t::SENSOR_WIND &&
-                               (m->sensor != holdfast::fault_injection_t::SENSOR_NONE) ==
-                                   (a == holdfast::fault_injection_t::ACTION_SENSOR_DROPOUT ||
-                                    (a == holdfast::fault_injection_t::ACTION_RECOVER &&
-                                     m->sensor != holdfast::fault_injection_t::SENSOR_NONE));
+        using FI = holdfast::fault_injection_t;
+        // sensor actions (dropout, or recover of a sensor) name a sensor; thruster actions none
+        const bool sensor_in_range = m->sensor >= FI::SENSOR_NONE && m->sensor <= FI::SENSOR_WIND;
+        const bool sensor_ok =
+            sensor_in_range && (a == FI::ACTION_SENSOR_DROPOUT
+                                    ? m->sensor != FI::SENSOR_NONE
+                                    : a == FI::ACTION_RECOVER || m->sensor == FI::SENSOR_NONE);
         f.action = static_cast<FaultAction>(action_ok ? a : 1);
         const uint32_t all = n_ >= 32 ? 0xffffffffu : ((1u << n_) - 1u);
         if (f.sensor == Sensor::None) {

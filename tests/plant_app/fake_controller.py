@@ -6,7 +6,8 @@ usage: fake_controller.py LCM_URL REPORT_FILE
 Answers every HF_MEAS with an HF_CMD of the same seq (200 kN ahead on thruster index 5),
 except: seq 2 is preceded by a command with the wrong thruster count; seq 5 gets no answer in
 time (it is sent, late, just before the answer to seq 6); at seq 3 it injects a fault over
-HF_FAULT (thruster index 1 fails) and an invalid one (unknown action). It checks what it
+HF_FAULT (thruster index 1 fails) and an invalid one (unknown action); at seq 7 it drops
+the position sensor out over HF_FAULT. It checks what it
 receives and writes key=value lines to REPORT_FILE when it sees the last measurement (seq 10)
 or after 20 s without traffic. Prints "ready" once subscribed.
 """
@@ -28,7 +29,7 @@ def main():
     lc = lcm.LCM(url)
     st = {"setpoint_before_first_meas": 0, "sim_time_ok": 1, "setpoint_heading_ok": 0,
           "feedback_failed_thr1": 0, "measurements": 0, "done": False, "setpoints": 0,
-          "pos_fresh": 0, "heading_fresh": 0}
+          "pos_fresh": 0, "heading_fresh": 0, "pos_valid_until": -1, "pos_nan_after_dropout": 1}
 
     def command(seq, n=6):
         c = holdfast.thruster_command_t()
@@ -44,14 +45,14 @@ def main():
         c.enabled_mask = (1 << n) - 1
         lc.publish("HF_CMD", c.encode())
 
-    def fault(action, mask):
+    def fault(action, mask, sensor=holdfast.fault_injection_t.SENSOR_NONE):
         f = holdfast.fault_injection_t()
         f.timestamp_us = int(time.time() * 1e6)
         f.at_sim_time_us = 0
         f.action = action
         f.thruster_mask = mask
         f.power_group = -1
-        f.sensor = holdfast.fault_injection_t.SENSOR_NONE
+        f.sensor = sensor
         f.value = math.nan
         lc.publish("HF_FAULT", f.encode())
 
@@ -74,6 +75,13 @@ def main():
         if m.sim_time_us != m.seq * PERIOD_US:
             st["sim_time_ok"] = 0
         st["pos_fresh"] += bool(m.fresh & holdfast.measurement_t.VALID_POS)
+        if m.valid & holdfast.measurement_t.VALID_POS:
+            st["pos_valid_until"] = m.seq
+        elif not (math.isnan(m.pos_ned_m[0]) and math.isnan(m.pos_ned_m[1])):
+            st["pos_nan_after_dropout"] = 0
+        if m.seq == 7:
+            fault(holdfast.fault_injection_t.ACTION_SENSOR_DROPOUT, 0,
+                  holdfast.fault_injection_t.SENSOR_POS)
         st["heading_fresh"] += bool(m.fresh & holdfast.measurement_t.VALID_HEADING)
         if m.seq == 2:
             command(m.seq, n=5)  # wrong size: must be ignored and counted

@@ -199,7 +199,10 @@ def case_lockstep(plant, ck, argv):
     ck(got == ("11", "9", "1", "1", "0", "1"),
        f"received 11, used 9, missed 1, late 1, unmatched 0, wrong size 1: got {got}")
     ck("timeout: no HF_CMD answered measurement seq 5" in p.stderr, "the timeout is reported")
-    ck("faults            applied 1, rejected 1" in s, "LCM fault: 1 applied, 1 rejected")
+    ck("faults            applied 2, rejected 1" in s, "LCM faults: 2 applied, 1 rejected")
+    # position dropout sent with measurement 7, applied from measurement 8 on
+    ck(rep.get("pos_valid_until") == "7", f"VALID_POS until seq 7: {rep.get('pos_valid_until')}")
+    ck(rep.get("pos_nan_after_dropout") == "1", "dropped-out position is NaN")
     ck(rep.get("setpoint_before_first_meas") == "1", "mission (setpoint) before measurement 0")
     ck(rep.get("sim_time_ok") == "1", "sim_time_us = seq * 0.5 s on every measurement")
     # 1 Hz position fixes, 10 Hz heading (vessel file) under 2 Hz measurements
