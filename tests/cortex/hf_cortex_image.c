@@ -57,6 +57,18 @@ static hf_controller_output_t g_out;
 static hf_walsh_q31_output_t g_q31_out;
 volatile int32_t g_sink;
 
+/* Per-axis vessel data in the order mass, damping, kp, kd, ki, max speed, max acceleration. */
+static void set_axes(hf_vessel_t *v, const hf_real_t *const rows[7])
+{
+    hf_real_t *const dst[7] = {v->mass_diag, v->damp_lin,  v->gains.kp, v->gains.kd,
+                               v->gains.ki,  v->max_speed, v->max_accel};
+    for (uint32_t r = 0; r < 7U; ++r) {
+        for (uint32_t j = 0; j < HF_DOF; ++j) {
+            dst[r][j] = rows[r][j];
+        }
+    }
+}
+
 static void make_tanker(hf_vessel_t *v)
 {
     v->n_thrusters = 6;
@@ -80,15 +92,7 @@ static void make_tanker(hf_vessel_t *v)
     const hf_real_t ki[HF_DOF] = {HF_R(5.1e2), HF_R(7.6e2), HF_R(3.6e6)};
     const hf_real_t vmax[HF_DOF] = {HF_R(0.5), HF_R(0.3), deg(HF_R(0.3))};
     const hf_real_t amax[HF_DOF] = {HF_R(0.01), HF_R(0.005), deg(HF_R(0.01))};
-    for (uint32_t j = 0; j < HF_DOF; ++j) {
-        v->mass_diag[j] = mass[j];
-        v->damp_lin[j] = damp[j];
-        v->gains.kp[j] = kp[j];
-        v->gains.kd[j] = kd[j];
-        v->gains.ki[j] = ki[j];
-        v->max_speed[j] = vmax[j];
-        v->max_accel[j] = amax[j];
-    }
+    set_axes(v, (const hf_real_t *const[7]){mass, damp, kp, kd, ki, vmax, amax});
     v->gains.ti_s = HF_R(100.0);
     v->wave_peak_period_s = HF_R(8.64);
     v->wave_damping = HF_R(0.1);
@@ -135,15 +139,7 @@ static void make_rov(hf_vessel_t *v)
     const hf_real_t ki[HF_DOF] = {HF_R(40.0), HF_R(40.0), HF_R(15.0)};
     const hf_real_t vmax[HF_DOF] = {HF_R(1.0), HF_R(0.5), deg(HF_R(30.0))};
     const hf_real_t amax[HF_DOF] = {HF_R(0.2), HF_R(0.1), deg(HF_R(20.0))};
-    for (uint32_t j = 0; j < HF_DOF; ++j) {
-        v->mass_diag[j] = mass[j];
-        v->damp_lin[j] = damp[j];
-        v->gains.kp[j] = kp[j];
-        v->gains.kd[j] = kd[j];
-        v->gains.ki[j] = ki[j];
-        v->max_speed[j] = vmax[j];
-        v->max_accel[j] = amax[j];
-    }
+    set_axes(v, (const hf_real_t *const[7]){mass, damp, kp, kd, ki, vmax, amax});
     v->gains.ti_s = HF_R(10.0);
     v->depth.enabled = true;
     v->depth.kp_N_m = HF_R(400.0);
