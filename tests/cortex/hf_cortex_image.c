@@ -54,6 +54,8 @@ static hf_controller_t g_ctl_rov;
 static hf_controller_config_t g_cfg;
 static hf_controller_input_t g_in;
 static hf_controller_output_t g_out;
+static hf_cfgmat_t g_rov_cm;
+static hf_walsh_t g_walsh;
 static hf_walsh_q31_output_t g_q31_out;
 volatile int32_t g_sink;
 
@@ -173,11 +175,13 @@ int main(void)
     g_sink += (int32_t)hf_controller_init(&g_ctl_rov, &g_rov, &g_cfg);
     const hf_real_t sp[HF_DOF] = {HF_R(10.0), HF_R(0.0), HF_R(0.0)};
     g_sink += (int32_t)hf_controller_set_point(&g_ctl_tanker, sp);
+    g_sink += (int32_t)hf_cfgmat_build(&g_rov_cm, &g_rov);
+    g_sink += (int32_t)hf_walsh_init_cfgmat(&g_walsh, &g_rov_cm, &g_rov, NULL);
     static const q31_t tau_q[3] = {0x10000000, 0x08000000, -0x04000000};
     for (uint32_t k = 0;; ++k) {
         tick(&g_ctl_tanker, (hf_real_t)(k & 7U));
         tick(&g_ctl_rov, (hf_real_t)(k & 3U));
-        hf_walsh_step_q31(&g_ctl_rov.walsh, tau_q, &g_q31_out);
+        hf_walsh_step_q31(&g_walsh, tau_q, &g_q31_out);
         g_sink += g_q31_out.f[0];
     }
 }
