@@ -7,7 +7,7 @@ Answers every HF_MEAS with an HF_CMD of the same seq (200 kN ahead on thruster i
 except: seq 2 is preceded by a command with the wrong thruster count; seq 5 gets no answer in
 time (it is sent, late, just before the answer to seq 6); at seq 3 it injects a fault over
 HF_FAULT (thruster index 1 fails) and an invalid one (unknown action); at seq 7 it drops
-the position sensor out over HF_FAULT. It checks what it
+the position sensor out over HF_FAULT; its answer to seq 8 has NaN for thruster index 0. It checks what it
 receives and writes key=value lines to REPORT_FILE when it sees the last measurement (seq 10)
 or after 20 s without traffic. Prints "ready" once subscribed.
 """
@@ -31,7 +31,7 @@ def main():
           "feedback_failed_thr1": 0, "measurements": 0, "done": False, "setpoints": 0,
           "pos_fresh": 0, "heading_fresh": 0, "pos_valid_until": -1, "pos_nan_after_dropout": 1}
 
-    def command(seq, n=6):
+    def command(seq, n=6, nan_thr0=False):
         c = holdfast.thruster_command_t()
         c.timestamp_us = int(time.time() * 1e6)
         c.seq = seq
@@ -41,6 +41,8 @@ def main():
         c.thrust_N = [0.0] * 16
         c.thrust_N[5] = 200e3
         c.rpm = [math.nan] * 16
+        if nan_thr0:
+            c.thrust_N[0] = math.nan  # and rpm NaN: a bad set point the plant must refuse
         c.angle_rad = [0.0] * 16
         c.enabled_mask = (1 << n) - 1
         lc.publish("HF_CMD", c.encode())
@@ -92,7 +94,7 @@ def main():
             return  # no answer in time
         if m.seq == 6:
             command(5)  # late
-        command(m.seq)
+        command(m.seq, nan_thr0=m.seq == 8)
         if m.seq >= LAST_SEQ:
             st["done"] = True
 

@@ -199,6 +199,7 @@ def case_lockstep(plant, ck, argv):
     ck(got == ("11", "9", "1", "1", "0", "1"),
        f"received 11, used 9, missed 1, late 1, unmatched 0, wrong size 1: got {got}")
     ck("timeout: no HF_CMD answered measurement seq 5" in p.stderr, "the timeout is reported")
+    ck("bad set points    1 (NaN/inf" in s, "the NaN set point for thruster 0 is refused and counted")
     ck("faults            applied 2, rejected 1" in s, "LCM faults: 2 applied, 1 rejected")
     # position dropout sent with measurement 7, applied from measurement 8 on
     ck(rep.get("pos_valid_until") == "7", f"VALID_POS until seq 7: {rep.get('pos_valid_until')}")
@@ -224,6 +225,9 @@ def case_lockstep(plant, ck, argv):
     f0 = [int(r[col["thr0_faults"]]) for r in rows]
     # seq 5 went unanswered: FAULT_NO_COMMAND (32) on measurement 6's truth row, gone on 7
     ck(f0[6] & 32 and not f0[7] & 32, "FAULT_NO_COMMAND after the missed reply only")
+    # the NaN command answered seq 8: FAULT_BAD_COMMAND (16) on thruster 0 in row 9, no thrust
+    ck(not f0[8] & 16 and f0[9] & 16, "FAULT_BAD_COMMAND on thruster 0 after the NaN set point")
+    ck(all(math.isfinite(v) for r in rows for v in r), "ground truth stays finite")
 
 
 def case_timeout(plant, ck, argv):
