@@ -111,7 +111,8 @@ typedef struct {
                                             ///< clamped; SCALE: before scaling)
     hf_real_t scale;                        ///< SAT_SCALE: factor applied (1 = none); CLAMP: 1
     /// HF_OK; HF_E_UNDERACTUATED when the fallback is in use (tau_achieved is the prioritised
-    /// least-squares tau, not the demand); HF_E_ARG when tau had a NaN/Inf (all f_N = 0).
+    /// least-squares tau, not the demand); HF_E_ARG when tau had a NaN/Inf or was so large that
+    /// the allocation overflowed (|tau| near the range of hf_real_t): all f_N = 0 then.
     hf_status_t status;
 } hf_walsh_output_t;
 
