@@ -292,7 +292,7 @@ TEST(plant_hull, test_rk4__tanker_error_falls_with_fourth_power_of_step)
     e.current_from_rad = 15.0 * kPi / 180.0;
     e.wind_speed_m_s = 21.0;
     e.wind_from_rad = 14.0 * kPi / 180.0;
-    const StateVec x0{0, 0, 0, 0, 0.3, 0.05, 0, 0.0005};
+    const StateVec x0{0, 0, 0, 0, 0.8, 0.2, 0, 0.002};
     const double T = 120.0;
     const StateVec ref = solve_ref(d, e, 0.0625, T, x0);
     const double e1 = rk4_error(d, e, 1.0, T, x0, ref);
