@@ -6,7 +6,9 @@
 #   bench_<x>.cpp  -> one program bench_<x> (C++17, double core).
 #   bench_<x>.cmake (optional, next to the source) is include()d after the program(s) are
 #                     created, with HF_BENCH_TARGETS = the target names: add libraries there
-#                     (e.g. target_link_libraries(${t} PRIVATE hf_plant)) without editing this file.
+#                     (e.g. target_link_libraries(${t} PRIVATE hf_plant_model)) without editing this
+#                     file, or set(HF_BENCH_DISABLE ON) when this configuration cannot build it
+#                     (the programs are then left out of hf_bench_all and of the run).
 #
 # Every program links hf_bench_baselines (GSL, NLopt) and the chosen core; the programs whose
 # core variant is the one hf_port is built on also link hf_port (HF_BENCH_HAVE_PORT=1). The list of programs
@@ -57,8 +59,15 @@ foreach(src ${HF_BENCH_C_SOURCES} ${HF_BENCH_CXX_SOURCES})
     hf_add_bench_program(${base} ${src} hf_core_f64)
     set(HF_BENCH_TARGETS ${base})
   endif()
+  set(HF_BENCH_DISABLE OFF)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${base}.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${base}.cmake)
+  endif()
+  if(HF_BENCH_DISABLE)
+    # The .cmake file said this configuration cannot build it (e.g. HF_BUILD_PLANT=OFF).
+    message(STATUS "tests/bench: ${base} disabled in this configuration")
+    set_target_properties(${HF_BENCH_TARGETS} PROPERTIES EXCLUDE_FROM_ALL ON)
+    continue()
   endif()
   list(APPEND HF_BENCH_ALL_TARGETS ${HF_BENCH_TARGETS})
 endforeach()
