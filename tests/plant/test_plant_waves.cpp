@@ -136,6 +136,38 @@ TEST(plant_waves, test_jonswap__realised_elevation_hs_within_1pct_over_long_reco
     }
 }
 
+TEST(plant_waves, test_jonswap__realised_record_spectrum_peaks_at_tp)
+{
+    // Welch estimate (Hann, 1024 s segments) of a 6-hour record, evaluated by direct DFT sums on
+    // a 0.005 rad/s grid: its maximum lies at 2 pi / Tp within the estimate's resolution
+    const double tp = 8.64, wp = 2 * kPi / tp, dt = 0.5;
+    const auto c = discretise(sea(1.0, tp, 3.3, 100, 21));
+    const int seg = 2048, nseg = 21;
+    std::vector<double> z(static_cast<std::size_t>(seg * nseg));
+    for (std::size_t i = 0; i < z.size(); ++i) {
+        z[i] = wave_elevation(c, dt * static_cast<double>(i));
+    }
+    double best = 0.0, wbest = 0.0;
+    for (double w = 0.4; w < 1.5; w += 0.005) {
+        double p = 0.0;
+        for (int s0 = 0; s0 < nseg; ++s0) {
+            double re = 0.0, im = 0.0;
+            for (int n = 0; n < seg; ++n) {
+                const double hann = 0.5 - 0.5 * std::cos(2 * kPi * n / (seg - 1));
+                const double v = hann * z[static_cast<std::size_t>(s0 * seg + n)];
+                re += v * std::cos(w * dt * n);
+                im -= v * std::sin(w * dt * n);
+            }
+            p += re * re + im * im;
+        }
+        if (p > best) {
+            best = p;
+            wbest = w;
+        }
+    }
+    EXPECT_NEAR(wbest, wp, 0.03) << "peak period " << 2 * kPi / wbest << " s";
+}
+
 TEST(plant_waves, test_jonswap__phases_reproducible_and_seed_dependent)
 {
     const auto a = discretise(sea(1.0, 9.0, 1.0, 20, 5));
