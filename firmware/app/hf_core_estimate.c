@@ -235,6 +235,7 @@ int hf_core_cmd_estimate(int argc, char **argv)
     for (;;) {
         const bool eof = fgets(line, sizeof line, stdin) == NULL;
         row_t r;
+        memset(&r, 0, sizeof r);
         if (!eof) {
             ++lineno;
             if (strchr(line, '\n') == NULL && !feof(stdin)) {
