@@ -765,10 +765,11 @@ void print_summary(std::FILE *out, const Scenario &sc, const Options &opt, const
                  static_cast<unsigned long long>(st.measurements));
     std::fprintf(
         out,
-        "  commands          received %llu, used %llu, missed %llu (timeouts), late "
+        "  commands          received %llu, used %llu, missed %llu (%s), late "
         "%llu, unmatched %llu, wrong size %llu\n",
         static_cast<unsigned long long>(st.cmds_received),
         static_cast<unsigned long long>(st.cmds_used), static_cast<unsigned long long>(st.missed),
+        opt.lockstep ? "timeouts" : "periods without a command",
         static_cast<unsigned long long>(st.late), static_cast<unsigned long long>(st.unmatched),
         static_cast<unsigned long long>(st.bad_msgs));
     if (opt.lockstep && !opt.open_loop) {

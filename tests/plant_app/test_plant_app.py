@@ -5,6 +5,7 @@
   bad_scenario  a bad scenario file is refused with file:line: field (exit 1)
   open_loop     --open-loop --lockstep writes the documented CSV; physics invariants hold
   realtime      without --lockstep a run takes its simulated time on the wall clock
+  realtime_closed_loop  the same controller in real time: pacing, missed and late counts
   lockstep      lockstep over UDP multicast in a private network namespace against
                 fake_controller.py: matching, a timeout, a late reply, LCM fault injection
   timeout       lockstep with no controller: the timeout is reported, exit 3
@@ -171,10 +172,9 @@ def case_realtime(plant, ck):
         ck(1.45 <= wall <= 2.5, f"paced by the wall clock: {wall} s for 1.5 s")
 
 
-def case_lockstep(plant, ck, argv):
-    rc = in_netns(argv)
-    if rc is not None:
-        sys.exit(rc)
+def with_fake_controller(plant, ck, extra_args):
+    """Run hf-plant on the lockstep test scenario against fake_controller.py; returns the
+    plant's CompletedProcess, the controller's report and the CSV."""
     sc = os.path.join(HERE, "data/lockstep_tanker.toml")
     with tempfile.TemporaryDirectory() as d:
         report = os.path.join(d, "ctrl.txt")
@@ -182,15 +182,42 @@ def case_lockstep(plant, ck, argv):
         ctrl = subprocess.Popen([sys.executable, os.path.join(HERE, "fake_controller.py"), URL,
                                  report], stdout=subprocess.PIPE, text=True)
         ck(ctrl.stdout.readline().strip() == "ready", "fake controller subscribed")
-        p = run([plant, "--scenario", sc, "--lockstep", "--lcm-url", URL, "--csv", out])
+        p = run([plant, "--scenario", sc, "--lcm-url", URL, "--csv", out] + extra_args)
         try:
-            ctrl.wait(timeout=10)
+            ctrl.wait(timeout=30)
         except subprocess.TimeoutExpired:
             ctrl.kill()
         with open(report) as f:
             rep = dict(line.strip().split("=", 1) for line in f if "=" in line)
         print("controller report:", rep)
         header, rows = read_csv(out)
+    return p, rep, header, rows
+
+
+def case_realtime_closed_loop(plant, ck, argv):
+    rc = in_netns(argv)
+    if rc is not None:
+        sys.exit(rc)
+    p, rep, header, rows = with_fake_controller(plant, ck, [])
+    ck(p.returncode == 0, "real time closed loop: exit 0")
+    s = p.stdout
+    v = summary_value(s, r"simulated\s+([\d.]+) s in ([\d.]+) s wall")
+    ck(v is not None and 4.9 <= float(v[1]) <= 6.5, f"5 s simulated in about 5 s wall: {v}")
+    got = summary_value(s, r"used (\d+), missed (\d+) \(periods without a command\), "
+                           r"late (\d+)")
+    # real time uses the newest command whatever its seq: the late reply to seq 5 is used too;
+    # the period after measurement 5 had no new command (missed)
+    ck(got == ("10", "1", "1"), f"used 10, missed 1, late 1: got {got}")
+    ck(rep.get("sim_time_ok") == "1", "sim_time_us = seq * 0.5 s")
+    ck(rep.get("feedback_failed_thr1") == "1", "LCM fault applied in real time")
+    ck(len(rows) == 11, "11 CSV rows")
+
+
+def case_lockstep(plant, ck, argv):
+    rc = in_netns(argv)
+    if rc is not None:
+        sys.exit(rc)
+    p, rep, header, rows = with_fake_controller(plant, ck, ["--lockstep"])
     ck(p.returncode == 0, "lockstep: exit 0")
     s = p.stdout
     ck("measurements      11" in s, "11 measurements (5 s / 0.5 s + 1)")
@@ -257,6 +284,8 @@ def main(argv):
         cases[case](plant, ck)
     elif case == "lockstep":
         case_lockstep(plant, ck, argv)
+    elif case == "realtime_closed_loop":
+        case_realtime_closed_loop(plant, ck, argv)
     elif case == "timeout":
         case_timeout(plant, ck, argv)
     else:
