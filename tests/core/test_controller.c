@@ -55,6 +55,22 @@ static void thr(hf_thruster_cfg_t *t, int32_t id, hf_thruster_type_t type, doubl
     t->power_group = group;
 }
 
+/* Per-axis hull data, gains and guidance limits (surge, sway, yaw). */
+static void set_axes(hf_vessel_t *v, const double m[3], const double d[3], const double kp[3],
+                     const double kd[3], const double ki[3], const double vmax[3],
+                     const double amax[3])
+{
+    for (int j = 0; j < 3; ++j) {
+        v->mass_diag[j] = (hf_real_t)m[j];
+        v->damp_lin[j] = (hf_real_t)d[j];
+        v->gains.kp[j] = (hf_real_t)kp[j];
+        v->gains.kd[j] = (hf_real_t)kd[j];
+        v->gains.ki[j] = (hf_real_t)ki[j];
+        v->max_speed[j] = (hf_real_t)vmax[j];
+        v->max_accel[j] = (hf_real_t)amax[j];
+    }
+}
+
 static hf_vessel_t tanker(void)
 {
     hf_vessel_t v;
@@ -73,15 +89,7 @@ static hf_vessel_t tanker(void)
     const double kp[3] = {5.1e4, 7.6e4, 3.5e8}, kd[3] = {4.4e6, 6.6e6, 3.1e9};
     const double ki[3] = {5.1e2, 7.6e2, 3.6e6};
     const double vmax[3] = {0.5, 0.3, 0.3 * DEG}, amax[3] = {0.01, 0.005, 0.01 * DEG};
-    for (int j = 0; j < 3; ++j) {
-        v.mass_diag[j] = (hf_real_t)m[j];
-        v.damp_lin[j] = (hf_real_t)d[j];
-        v.gains.kp[j] = (hf_real_t)kp[j];
-        v.gains.kd[j] = (hf_real_t)kd[j];
-        v.gains.ki[j] = (hf_real_t)ki[j];
-        v.max_speed[j] = (hf_real_t)vmax[j];
-        v.max_accel[j] = (hf_real_t)amax[j];
-    }
+    set_axes(&v, m, d, kp, kd, ki, vmax, amax);
     v.gains.ti_s = HF_R(100.0);
     v.wave_peak_period_s = HF_R(8.64);
     v.wave_damping = HF_R(0.1);
@@ -104,15 +112,7 @@ static hf_vessel_t rov(void)
     const double m[3] = {120, 180, 25}, d[3] = {60, 150, 20};
     const double kp[3] = {800, 800, 300}, kd[3] = {600, 700, 120}, ki[3] = {40, 40, 15};
     const double vmax[3] = {1.0, 0.5, 30 * DEG}, amax[3] = {0.2, 0.1, 20 * DEG};
-    for (int j = 0; j < 3; ++j) {
-        v.mass_diag[j] = (hf_real_t)m[j];
-        v.damp_lin[j] = (hf_real_t)d[j];
-        v.gains.kp[j] = (hf_real_t)kp[j];
-        v.gains.kd[j] = (hf_real_t)kd[j];
-        v.gains.ki[j] = (hf_real_t)ki[j];
-        v.max_speed[j] = (hf_real_t)vmax[j];
-        v.max_accel[j] = (hf_real_t)amax[j];
-    }
+    set_axes(&v, m, d, kp, kd, ki, vmax, amax);
     v.gains.ti_s = HF_R(10.0);
     v.wave_peak_period_s = HF_R(6.0);
     v.wave_damping = HF_R(0.1);

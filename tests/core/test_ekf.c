@@ -124,11 +124,18 @@ static void truth_step(truth_t *t, const hf_ekf_config_t *c, const double tau[3]
     }
 }
 
-static void measure(const truth_t *t, const hf_ekf_config_t *c, rng_t *r, hf_real_t z[3])
+/* The filter's input for this tick: the measurement of the truth and the thrust that acted
+ * since the previous tick. */
+static hf_ekf_input_t measure(const truth_t *t, const hf_ekf_config_t *c, rng_t *r,
+                              const double tau_prev[3])
 {
+    hf_ekf_input_t in;
     for (int j = 0; j < 3; ++j) {
-        z[j] = (hf_real_t)(t->eta[j] + t->w[j] + (double)c->meas_std[j] * rng_normal(r));
+        in.z[j] = (hf_real_t)(t->eta[j] + t->w[j] + (double)c->meas_std[j] * rng_normal(r));
+        in.tau_prev[j] = (hf_real_t)tau_prev[j];
     }
+    in.z_valid = true;
+    return in;
 }
 
 /* A slow known thrust that moves the LF pose by metres and turns the heading. */
@@ -171,12 +178,7 @@ static void test_ekf__lf_error_below_30pct_of_raw_deviation(void **state)
     const double dt = (double)c.dt_s;
     for (long k = 0; k < 36000; ++k) {
         const double tk = (double)k * dt;
-        hf_ekf_input_t in;
-        measure(&t, &c, &r, in.z);
-        in.z_valid = true;
-        for (int j = 0; j < 3; ++j) {
-            in.tau_prev[j] = (hf_real_t)tau[j];
-        }
+        hf_ekf_input_t in = measure(&t, &c, &r, tau);
         hf_ekf_output_t out;
         hf_ekf_step(&ekf, &in, &out);
         assert_true(out.initialised);
@@ -225,12 +227,7 @@ static void test_ekf__bias_converges_to_constant_disturbance(void **state)
     long n_avg = 0;
     for (long k = 0; k < 36000; ++k) {
         const double tk = (double)k * dt;
-        hf_ekf_input_t in;
-        measure(&t, &c, &r, in.z);
-        in.z_valid = true;
-        for (int j = 0; j < 3; ++j) {
-            in.tau_prev[j] = (hf_real_t)tau[j];
-        }
+        hf_ekf_input_t in = measure(&t, &c, &r, tau);
         hf_ekf_step(&ekf, &in, &out);
         if (tk >= 2400.0) {
             for (int j = 0; j < 3; ++j) {
@@ -327,12 +324,7 @@ static void test_ekf__nees_inside_chi_square_bounds(void **state)
         double tau[3] = {0, 0, 0};
         int ci = 0;
         for (long k = 0; k <= chk[NCHK - 1]; ++k) {
-            hf_ekf_input_t in;
-            measure(&t, &c, &r, in.z);
-            in.z_valid = true;
-            for (int j = 0; j < 3; ++j) {
-                in.tau_prev[j] = (hf_real_t)tau[j];
-            }
+            hf_ekf_input_t in = measure(&t, &c, &r, tau);
             hf_ekf_output_t out;
             hf_ekf_step(&ekf, &in, &out);
             if (ci < NCHK && k == chk[ci]) {
@@ -387,16 +379,12 @@ static void ctx_start(run_ctx_t *x, const hf_ekf_config_t *c, uint64_t seed)
 /* One tick; mode 0 normal, 1 missing, 2 NaN in x, 3 add `jump` metres to x. */
 static hf_ekf_output_t ctx_tick(run_ctx_t *x, const hf_ekf_config_t *c, int mode, double jump)
 {
-    hf_ekf_input_t in;
-    measure(&x->t, c, &x->r, in.z);
+    hf_ekf_input_t in = measure(&x->t, c, &x->r, x->tau);
     in.z_valid = mode != 1;
     if (mode == 2) {
         in.z[0] = (hf_real_t)NAN;
     } else if (mode == 3) {
         in.z[0] += (hf_real_t)jump;
-    }
-    for (int j = 0; j < 3; ++j) {
-        in.tau_prev[j] = (hf_real_t)x->tau[j];
     }
     hf_ekf_output_t out;
     hf_ekf_step(&x->ekf, &in, &out);
@@ -528,14 +516,9 @@ static void test_ekf__heading_wraps_through_pi(void **state)
     int gated_near_wrap = 0;
     double prev = 0.0;
     for (long k = 0; k < 30000; ++k) {
-        hf_ekf_input_t in;
-        measure(&t, &c, &r, in.z);
+        hf_ekf_input_t in = measure(&t, &c, &r, tau);
         /* The compass reports in [-pi, pi) as real ones do. */
         in.z[2] = (hf_real_t)wrapd((double)in.z[2]);
-        in.z_valid = true;
-        for (int j = 0; j < 3; ++j) {
-            in.tau_prev[j] = (hf_real_t)tau[j];
-        }
         hf_ekf_output_t out;
         hf_ekf_step(&ekf, &in, &out);
         if (out.meas == HF_EKF_MEAS_GATED && fabs((double)in.z[2]) > 3.0) {
