@@ -211,7 +211,8 @@ int hf_core_cmd_estimate(int argc, char **argv)
                                        dt_s);
         }
     }
-    hf_real_t meas_std[3], wave_std[3];
+    hf_real_t meas_std[3] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
+    hf_real_t wave_std[3] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
     if (meas_s != NULL && !parse_std3(meas_s, meas_std)) {
         return hf_core_usage_error(cmd, "--meas-std '%s': expected SX,SY,SPSI_DEG > 0", meas_s);
     }
