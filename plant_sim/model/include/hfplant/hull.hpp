@@ -40,6 +40,7 @@ void current_body(double speed, double from_rad, double psi, double &uc, double 
 class TankerModel
 {
   public:
+    /// Unusable placeholder (zero mass); construct from TankerParams.
     TankerModel() = default;
     explicit TankerModel(const TankerParams &p); ///< throws Error if M is not positive definite
     /// Time derivative of the state. tau = thrust + wave2 (body, X Y - N), env for current and
@@ -50,6 +51,7 @@ class TankerModel
     double kinetic_energy(const StateVec &s) const;
     /// Wind load alone (eq. 12) for a body velocity and heading.
     Force4 wind_load(double u, double v, double psi, const Environment &env) const;
+    /// The parameters it was built from.
     const TankerParams &params() const
     {
         return p_;
@@ -66,11 +68,16 @@ class TankerModel
 class RovModel
 {
   public:
+    /// Unusable placeholder (zero mass); construct from RovParams.
     RovModel() = default;
     explicit RovModel(const RovParams &p); ///< throws Error on non-positive masses
+    /// Time derivative of the state; tau = thrust (X, Y, Z, N), env for the current (the ROV has
+    /// no wind or wave loads). loads (may be NULL) receives the hull loads. Cost ~50 flops.
     StateVec deriv(const StateVec &s, const Force4 &tau, const Environment &env,
                    HullLoads *loads) const;
+    /// Kinetic energy 1/2 sum m_i nu_i^2, J (mass incl. added mass).
     double kinetic_energy(const StateVec &s) const;
+    /// The parameters it was built from.
     const RovParams &params() const
     {
         return p_;

@@ -15,17 +15,24 @@ namespace hfplant
 class Thruster
 {
   public:
+    /// An idle tunnel thruster with zero rating (placeholder).
     Thruster() = default;
+    /// At rest, angle 0 (clamped into the sector), healthy. cfg must be valid (the vessel
+    /// loader checks it).
     explicit Thruster(const hf_thruster_cfg_t &cfg);
     /// New command (see ThrusterCommand for NaN handling). Ignored while StuckCommand.
     void command(const ThrusterCommand &c);
+    /// Inject a failure (replaces any present one); value as for Plant::inject_failure.
     void fail(FailureMode mode, double value);
+    /// Healthy again; the latest command applies.
     void clear();
     /// Advance by dt (> 0): exact for the rate limits and the exponential lag.
     void step(double dt);
     /// Body-frame force and moment of the present actual thrust and angle: X, Y, Z, N.
     Force4 force() const;
+    /// Reported and true values, fault flags (see ThrusterFeedback).
     ThrusterFeedback feedback() const;
+    /// The configuration it was built from.
     const hf_thruster_cfg_t &cfg() const
     {
         return cfg_;

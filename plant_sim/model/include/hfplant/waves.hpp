@@ -28,10 +28,12 @@ class Jonswap
     Jonswap(double hs_m, double tp_s, double gamma);
     /// S(omega); 0 for omega <= 0 or non-finite omega. Cost: one exp, one pow.
     double operator()(double omega_rad_s) const;
+    /// Peak frequency 2 pi / Tp, rad/s.
     double omega_peak() const
     {
         return wp_;
     }
+    /// Significant wave height, m.
     double hs() const
     {
         return hs_;
@@ -71,6 +73,7 @@ double wave_elevation(const std::vector<WaveComponent> &c, double t_s);
 class SlowDrift
 {
   public:
+    /// A zero force (mode None).
     SlowDrift() = default;
     /// mode None gives a zero force. Throws Error if dt_sample <= 0.
     SlowDrift(const std::vector<WaveComponent> &comps, const DriftParams &p, SecondOrder mode,
@@ -84,10 +87,12 @@ class SlowDrift
     {
         return mean_;
     }
+    /// Number of frequency pairs j > k held (Full), 0 otherwise.
     std::size_t pair_count() const
     {
         return pr_.size();
     }
+    /// The model in use (None if there are no waves or no drift table).
     SecondOrder mode() const
     {
         return mode_;
