@@ -8,6 +8,8 @@
 #include "hfplant/plant.hpp"
 #include "hfplant/vessel_data.hpp"
 
+#include "hf_math.h"
+
 #include <holdfast/fault_injection_t.hpp>
 #include <holdfast/ground_truth_t.hpp>
 #include <holdfast/measurement_t.hpp>
@@ -35,7 +37,6 @@ namespace hfapp
 namespace
 {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 volatile std::sig_atomic_t g_stop = 0;
@@ -58,15 +59,6 @@ int64_t wall_us()
     return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
 }
 
-double wrap_pi(double a)
-{
-    a = std::fmod(a + kPi, 2.0 * kPi);
-    if (a < 0.0) {
-        a += 2.0 * kPi;
-    }
-    return a - kPi;
-}
-
 // Distance from point p to the polyline w (at least 2 points).
 double polyline_distance(const std::vector<Waypoint> &w, double n, double e)
 {
@@ -80,6 +72,13 @@ double polyline_distance(const std::vector<Waypoint> &w, double n, double e)
         best = std::min(best, std::hypot(n - (an + s * dn), e - (ae + s * de)));
     }
     return best;
+}
+
+// Shaft speed (rev/s, signed) giving `thrust_N` at bollard pull: thrust = k n|n| (vessel
+// file). NaN stays NaN (the plant refuses it and counts a bad set point).
+double shaft_rps(double thrust_N, double k_N_s2)
+{
+    return std::copysign(std::sqrt(std::fabs(thrust_N) / k_N_s2), thrust_N);
 }
 
 hfplant::FailureMode plant_mode(FaultAction a)
@@ -283,7 +282,7 @@ class RunnerImpl
             s.x_m = sc.initial_pose[0];
             s.y_m = sc.initial_pose[1];
             s.z_m = sc.initial_depth_m;
-            s.psi_rad = wrap_pi(sc.initial_pose[2]);
+            s.psi_rad = hf_wrap_pi(sc.initial_pose[2]);
             s.u_m_s = sc.initial_vel[0];
             s.v_m_s = sc.initial_vel[1];
             s.r_rad_s = sc.initial_vel[2];
@@ -447,7 +446,7 @@ class RunnerImpl
             sp.mode = holdfast::setpoint_t::MODE_DP;
             sp.pos_ned_m[0] = sc_.setpoint_ned_m[0];
             sp.pos_ned_m[1] = sc_.setpoint_ned_m[1];
-            sp.heading_rad = wrap_pi(sc_.setpoint_heading_rad);
+            sp.heading_rad = hf_wrap_pi(sc_.setpoint_heading_rad);
             sp.depth_m = sc_.vessel.depth.enabled ? sc_.setpoint_depth_m : kNaN;
             sp.max_speed[0] = sp.max_speed[1] = sp.max_speed[2] = kNaN;
             lcm_.publish(kChanSetpoint, &sp);
@@ -461,7 +460,7 @@ class RunnerImpl
             const bool used = i < sc_.waypoints.size();
             w.north_m[i] = used ? sc_.waypoints[i].north_m : 0.0;
             w.east_m[i] = used ? sc_.waypoints[i].east_m : 0.0;
-            w.heading_rad[i] = used ? wrap_pi(sc_.waypoints[i].heading_rad) : 0.0;
+            w.heading_rad[i] = used ? hf_wrap_pi(sc_.waypoints[i].heading_rad) : 0.0;
             w.depth_m[i] = used && sc_.vessel.depth.enabled ? sc_.track_depth_m : kNaN;
             w.speed_m_s[i] = used && sc_.track_speed_m_s > 0.0 ? sc_.track_speed_m_s : kNaN;
         }
@@ -582,8 +581,7 @@ class RunnerImpl
             if (std::isfinite(m.rpm[i])) {
                 rps = m.rpm[i] / 60.0;
             } else if (std::isfinite(m.thrust_N[i])) {
-                rps = std::copysign(std::sqrt(std::fabs(m.thrust_N[i]) / th.k_thrust_N_s2),
-                                    m.thrust_N[i]);
+                rps = shaft_rps(m.thrust_N[i], th.k_thrust_N_s2);
             }
             cmd_[i].shaft_rps = rps;
             cmd_[i].angle_rad = m.angle_rad[i];
@@ -697,8 +695,7 @@ class RunnerImpl
         }
         for (size_t i = 0; i < n_; ++i) {
             const double thrust = cur ? cur->thrust_N[i] : 0.0;
-            cmd_[i].shaft_rps = std::copysign(
-                std::sqrt(std::fabs(thrust) / sc_.vessel.thr[i].k_thrust_N_s2), thrust);
+            cmd_[i].shaft_rps = shaft_rps(thrust, sc_.vessel.thr[i].k_thrust_N_s2);
             cmd_[i].angle_rad = cur && !cur->angle_rad.empty() ? cur->angle_rad[i] : 0.0;
             cmd_[i].enabled = true;
         }
