@@ -7,26 +7,6 @@
 
 #include <cstdio>
 
-#ifdef HF_BENCH_NO_PLANT
-// Built without the plant (HF_BUILD_PLANT=OFF): one case whose set-up fails with a message.
-static int no_plant_setup(void *ctx)
-{
-    (void)ctx;
-    std::fprintf(stderr, "bench_plant: built without plant_sim (HF_BUILD_PLANT=OFF)\n");
-    return 1;
-}
-static const hf_bench_case_t cases[] = {
-    {"plant.unavailable",
-     "plant_sim not built",
-     no_plant_setup,
-     hf_bench_nop_run,
-     NULL,
-     NULL,
-     {{NULL, HF_BENCH_TARGET_NONE, HF_BENCH_METRIC_NS, 0}}},
-};
-HF_BENCH_MAIN(cases)
-#else
-
 #include "hfplant/plant.hpp"
 #include "hfplant/vessel_data.hpp"
 #include "hfplant/waves.hpp"
@@ -255,4 +235,3 @@ const hf_bench_case_t cases[] = {
 } // namespace
 
 HF_BENCH_MAIN(cases)
-#endif
