@@ -132,8 +132,7 @@ StateVec TankerModel::deriv(const StateVec &s, const Force4 &tau, const Environm
     crossflow_integrals(vr, r, L, i2, i6);
     const double kcf = 0.5 * p_.rho_water_kg_m3 * T * p_.cy_crossflow;
     // loads on the hull (right-hand side): eq. 7 moved across with the seed's eq. 12 signs
-    Force4 cur{-q * B * T * cx - 0.0, -q * L * T * cy - kcf * i2, 0.0,
-               -q * L * L * T * cn - kcf * i6};
+    Force4 cur{-q * B * T * cx, -q * L * T * cy - kcf * i2, 0.0, -q * L * L * T * cn - kcf * i6};
     const Force4 wind = wind_load(u, v, psi, env);
     // d/dt of the body-frame current (constant in {e}): M_A nu_c' keeps eq. 2 exact in a
     // current (Fossen 2011, property 8.1)
