@@ -34,6 +34,36 @@
 
 namespace hfapp
 {
+
+// The scenario's enums, the plant's fault bits and the LCM constants are one set of numbers.
+using FI = holdfast::fault_injection_t;
+using FB = holdfast::thruster_feedback_t;
+static_assert(static_cast<int>(FaultAction::Fail) == FI::ACTION_FAIL &&
+                  static_cast<int>(FaultAction::Recover) == FI::ACTION_RECOVER &&
+                  static_cast<int>(FaultAction::StickAngle) == FI::ACTION_STICK_ANGLE &&
+                  static_cast<int>(FaultAction::Derate) == FI::ACTION_DERATE &&
+                  static_cast<int>(FaultAction::SensorDropout) == FI::ACTION_SENSOR_DROPOUT &&
+                  static_cast<int>(FaultAction::StuckCommand) == FI::ACTION_STUCK_COMMAND &&
+                  static_cast<int>(FaultAction::FeedbackLost) == FI::ACTION_FEEDBACK_LOST,
+              "FaultAction != fault_injection_t ACTION_*");
+static_assert(static_cast<int>(Sensor::Pos) == FI::SENSOR_POS &&
+                  static_cast<int>(Sensor::Heading) == FI::SENSOR_HEADING &&
+                  static_cast<int>(Sensor::Vel) == FI::SENSOR_VEL &&
+                  static_cast<int>(Sensor::YawRate) == FI::SENSOR_YAW_RATE &&
+                  static_cast<int>(Sensor::Depth) == FI::SENSOR_DEPTH &&
+                  static_cast<int>(Sensor::Wind) == FI::SENSOR_WIND,
+              "Sensor != fault_injection_t SENSOR_*");
+static_assert(hfplant::HF_PLANT_FAULT_FAILED == static_cast<int>(FB::FAULT_FAILED) &&
+                  hfplant::HF_PLANT_FAULT_ANGLE_STUCK == static_cast<int>(FB::FAULT_ANGLE_STUCK) &&
+                  hfplant::HF_PLANT_FAULT_SATURATED == static_cast<int>(FB::FAULT_SATURATED) &&
+                  hfplant::HF_PLANT_FAULT_BAD_COMMAND == static_cast<int>(FB::FAULT_BAD_COMMAND) &&
+                  hfplant::HF_PLANT_FAULT_FEEDBACK_LOST ==
+                      static_cast<int>(FB::FAULT_FEEDBACK_LOST),
+              "plant fault bits != thruster_feedback_t FAULT_*");
+static_assert(kMaxThrusters == FB::MAX_THRUSTERS && kMaxThrusters == HF_MAX_THRUSTERS &&
+                  kMaxWaypoints == holdfast::waypoints_t::MAX_WAYPOINTS,
+              "capacities differ");
+
 namespace
 {
 
@@ -97,27 +127,6 @@ hfplant::FailureMode plant_mode(FaultAction a)
     default:
         return hfplant::FailureMode::None;
     }
-}
-
-const char *action_name(FaultAction a)
-{
-    switch (a) {
-    case FaultAction::Fail:
-        return "fail";
-    case FaultAction::Recover:
-        return "recover";
-    case FaultAction::StickAngle:
-        return "stick_angle";
-    case FaultAction::Derate:
-        return "derate";
-    case FaultAction::SensorDropout:
-        return "sensor_dropout";
-    case FaultAction::StuckCommand:
-        return "stuck_command";
-    case FaultAction::FeedbackLost:
-        return "feedback_lost";
-    }
-    return "?";
 }
 
 hfplant::SensorChannel plant_channel(Sensor s)
@@ -348,7 +357,7 @@ class RunnerImpl
                 what += " (power group " + std::to_string(f.power_group) + ")";
             }
         }
-        note("t=%.3f s: fault %s %s (%s)", t, action_name(f.action), what.c_str(),
+        note("t=%.3f s: fault %s %s (%s)", t, fault_action_name(f.action), what.c_str(),
              f.line ? ("scenario line " + std::to_string(f.line)).c_str() : "LCM");
     }
 
@@ -367,7 +376,6 @@ class RunnerImpl
         const int a = m->action;
         const bool action_ok = a >= static_cast<int>(FaultAction::Fail) &&
                                a <= static_cast<int>(FaultAction::FeedbackLost);
-        using FI = holdfast::fault_injection_t;
         // sensor actions (dropout, or recover of a sensor) name a sensor; thruster actions none
         const bool sensor_in_range = m->sensor >= FI::SENSOR_NONE && m->sensor <= FI::SENSOR_WIND;
         const bool sensor_ok =
@@ -543,13 +551,12 @@ class RunnerImpl
 
     int32_t fault_flags(size_t i, const hfplant::ThrusterFeedback &fb) const
     {
-        using F = holdfast::thruster_feedback_t;
         int32_t f = fb.fault_flags;
         if (power_lost_ & (1u << i)) {
-            f |= F::FAULT_POWER_LOST;
+            f |= FB::FAULT_POWER_LOST;
         }
         if (no_command_) {
-            f |= F::FAULT_NO_COMMAND;
+            f |= FB::FAULT_NO_COMMAND;
         }
         return f;
     }

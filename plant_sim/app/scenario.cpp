@@ -223,18 +223,19 @@ void check_schema(const hf_toml_doc_t &doc, Reader &rd)
     }
 }
 
+const std::pair<const char *, FaultAction> kActionNames[] = {
+    {"fail", FaultAction::Fail},
+    {"recover", FaultAction::Recover},
+    {"stick_angle", FaultAction::StickAngle},
+    {"derate", FaultAction::Derate},
+    {"sensor_dropout", FaultAction::SensorDropout},
+    {"stuck_command", FaultAction::StuckCommand},
+    {"feedback_lost", FaultAction::FeedbackLost},
+};
+
 bool parse_action(const std::string &s, FaultAction &a)
 {
-    static const std::pair<const char *, FaultAction> names[] = {
-        {"fail", FaultAction::Fail},
-        {"recover", FaultAction::Recover},
-        {"stick_angle", FaultAction::StickAngle},
-        {"derate", FaultAction::Derate},
-        {"sensor_dropout", FaultAction::SensorDropout},
-        {"stuck_command", FaultAction::StuckCommand},
-        {"feedback_lost", FaultAction::FeedbackLost},
-    };
-    for (const auto &n : names) {
+    for (const auto &n : kActionNames) {
         if (s == n.first) {
             a = n.second;
             return true;
@@ -264,6 +265,16 @@ double angle_deg(Reader &rd, int32_t t, const char *key, bool required, double d
 }
 
 } // namespace
+
+const char *fault_action_name(FaultAction a)
+{
+    for (const auto &n : kActionNames) {
+        if (n.second == a) {
+            return n.first;
+        }
+    }
+    return "?";
+}
 
 bool load_scenario(const std::string &path, const std::string &repo_root, Scenario &out,
                    std::string &err)

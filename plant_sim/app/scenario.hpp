@@ -134,6 +134,9 @@ struct Scenario {
     std::vector<ThrustStep> thrust_script; ///< sorted by at_s
 };
 
+/// Name of a fault action as written in scenario files ("fail", ...); "?" if unknown.
+const char *fault_action_name(FaultAction a);
+
 /// Load and validate a scenario file and the vessel file it names. The vessel path is tried
 /// relative to the scenario's directory, then to repo_root (the source tree; may be empty).
 /// On error returns false and err is "file:line: table.key: what is wrong" (line omitted where
