@@ -87,7 +87,7 @@ typedef struct {
     hf_real_t nis;             ///< squared Mahalanobis distance of the innovation (or 0)
 } hf_ekf_output_t;
 
-/// Filter state and workspace. Caller-owned, about 3.9 kB in double.
+/// Filter state and workspace. Caller-owned, about 6.2 kB in double, 3.2 kB in float.
 typedef struct {
     hf_ekf_config_t cfg;
     bool configured;  ///< hf_ekf_init succeeded
