@@ -37,6 +37,8 @@
 #error "HF_MP_MAX_ITER must cover one fix per thruster plus the rudder mode changes"
 #endif
 
+static void copy_f(hf_real_t dst[HF_MAX_GEN], const hf_real_t src[HF_MAX_GEN], uint32_t m);
+
 /// Per-thruster mode within one pass.
 enum {
     MODE_OFF = 0,    ///< failed or no column: exactly zero
@@ -131,6 +133,34 @@ hf_status_t hf_minpower_init(hf_minpower_t *self, const hf_vessel_t *vessel,
     if (!(self->f_ref > HF_R(0.0))) {
         self->f_ref = HF_R(1.0); /* no horizontal thruster: step returns zero, flagged */
     }
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        self->coln[j][0] = self->T.t[0][j];
+        self->coln[j][1] = self->T.t[1][j];
+        self->coln[j][2] = self->T.t[2][j] / self->l_ref;
+    }
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        const hf_real_t d = self->dir[i];
+        self->cdir[i] = hf_cos(d);
+        self->sdir[i] = hf_sin(d);
+        self->cast[i][0] = self->cdir[i];
+        self->cast[i][1] = self->sdir[i];
+        self->cast[i][2] =
+            (self->px[i] * self->sdir[i] - self->py[i] * self->cdir[i]) / self->l_ref;
+        self->tmin[i] = HF_R(0.0);
+        self->tmax[i] = HF_R(0.0);
+        if (self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER) {
+            const hf_real_t lim[2] = {self->amin[i], self->amax[i]};
+            for (uint32_t k = 0; k < 2U; ++k) {
+                self->rlim[i][k][0] = hf_cos(lim[k]);
+                self->rlim[i][k][1] = hf_sin(lim[k]);
+                self->blim[i][k][0] = hf_cos(d + lim[k]);
+                self->blim[i][k][1] = hf_sin(d + lim[k]);
+            }
+            /* |limit| < 90 deg (checked above): cos > 0. */
+            self->tmin[i] = self->rlim[i][0][1] / self->rlim[i][0][0];
+            self->tmax[i] = self->rlim[i][1][1] / self->rlim[i][1][0];
+        }
+    }
     hf_minpower_reset(self);
     return HF_OK;
 }
@@ -165,9 +195,9 @@ hf_status_t hf_minpower_set_limits(hf_minpower_t *self, uint32_t idx, hf_real_t 
 /* Normalised column j of T (moment row divided by l_ref). */
 static void tcol(const hf_minpower_t *self, uint32_t j, hf_real_t c[HF_DOF])
 {
-    c[0] = self->T.t[0][j];
-    c[1] = self->T.t[1][j];
-    c[2] = self->T.t[2][j] / self->l_ref;
+    c[0] = self->coln[j][0];
+    c[1] = self->coln[j][1];
+    c[2] = self->coln[j][2];
 }
 
 /* Normalised column of a thrust at body angle a from thruster i's position. */
@@ -204,6 +234,26 @@ static void refactor(hf_minpower_t *self, hf_mask_t ready)
     for (uint32_t i = 0; i < self->n_thr; ++i) {
         const hf_real_t q = self->max_fwd[i] / self->f_ref;
         self->winv[i] = q * q; /* W_jj = 1 / max_fwd^2, normalised */
+        self->hi_n[i] = q;
+        self->lo_n[i] = self->max_rev[i] / self->f_ref;
+    }
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        self->wi[i] = HF_R(1.0) / self->winv[i];
+        for (uint32_t k = 0; k < 6U; ++k) {
+            self->mthr[i][k] = HF_R(0.0);
+        }
+    }
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        const uint32_t i = self->T.col_thr[j];
+        const hf_real_t *c = self->coln[j];
+        const hf_real_t w = self->winv[i];
+        self->wc[j] = self->wi[i];
+        self->mthr[i][0] += w * c[0] * c[0];
+        self->mthr[i][1] += w * c[0] * c[1];
+        self->mthr[i][2] += w * c[0] * c[2];
+        self->mthr[i][3] += w * c[1] * c[1];
+        self->mthr[i][4] += w * c[1] * c[2];
+        self->mthr[i][5] += w * c[2] * c[2];
     }
     for (uint32_t j = 0; j < self->T.m; ++j) {
         const uint32_t i = self->T.col_thr[j];
@@ -364,6 +414,9 @@ static void solve_free(hf_minpower_t *self, uint32_t k, const hf_real_t rhs[HF_D
         (void)hf_sym3_pinv(&m, MP_EIG_TOL, &p);
         hf_mat3_vec(&p, rhs, y);
     }
+    self->y_as[0] = y[0];
+    self->y_as[1] = y[1];
+    self->y_as[2] = y[2];
     for (uint32_t q = 0; q < k; ++q) {
         const hf_mp_col_t *cq = &self->cols[q];
         const hf_real_t v = cq->winv * (cq->c[0] * y[0] + cq->c[1] * y[1] + cq->c[2] * y[2]);
@@ -670,218 +723,326 @@ static bool compose_and_check(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF]
  * unbounded and the iteration ends unmet after HF_MP_NEWTON_ITER steps. */
 
 /* Projection of p (2-D, shaft frame) onto the cone {amin <= angle <= amax} (|a| < 90 deg)
- * intersected with the disc of radius r; jl is the Jacobian of the projection. */
+ * intersected with the disc of radius r; jl is the Jacobian of the projection (symmetric).
+ * Inside test by cross-multiplication with tan of the limits (no atan2). */
 static void proj_cone_disc(const hf_minpower_t *self, uint32_t i, hf_real_t *pu, hf_real_t *pw,
                            hf_real_t r, hf_real_t jl[2][2], bool *on_ray, hf_real_t *cone_mag)
 {
-    const hf_real_t p[2] = {*pu, *pw};
-    const hf_real_t a = hf_atan2(p[1], p[0]);
-    hf_real_t q[2];
+    const hf_real_t p0 = *pu;
+    const hf_real_t p1 = *pw;
+    hf_real_t q0;
+    hf_real_t q1;
     *on_ray = false;
-    if (p[0] > HF_R(0.0) && a >= self->amin[i] && a <= self->amax[i]) {
-        q[0] = p[0];
-        q[1] = p[1];
+    if (p0 > HF_R(0.0) && p1 <= p0 * self->tmax[i] && p1 >= p0 * self->tmin[i]) {
+        q0 = p0;
+        q1 = p1;
         jl[0][0] = jl[1][1] = HF_R(1.0);
         jl[0][1] = jl[1][0] = HF_R(0.0);
     } else {
-        const hf_real_t r1[2] = {hf_cos(self->amax[i]), hf_sin(self->amax[i])};
-        const hf_real_t r2[2] = {hf_cos(self->amin[i]), hf_sin(self->amin[i])};
-        const hf_real_t d1 = p[0] * r1[0] + p[1] * r1[1];
-        const hf_real_t d2 = p[0] * r2[0] + p[1] * r2[1];
+        const hf_real_t *r1 = self->rlim[i][1];
+        const hf_real_t *r2 = self->rlim[i][0];
+        const hf_real_t d1 = p0 * r1[0] + p1 * r1[1];
+        const hf_real_t d2 = p0 * r2[0] + p1 * r2[1];
         const hf_real_t *rr = d1 >= d2 ? r1 : r2;
         const hf_real_t d = hf_max(d1, d2);
         if (!(d > HF_R(0.0))) {
-            q[0] = q[1] = HF_R(0.0);
+            q0 = q1 = HF_R(0.0);
             jl[0][0] = jl[0][1] = jl[1][0] = jl[1][1] = HF_R(0.0);
         } else {
-            q[0] = d * rr[0];
-            q[1] = d * rr[1];
+            q0 = d * rr[0];
+            q1 = d * rr[1];
             *on_ray = true;
-            for (uint32_t u = 0; u < 2U; ++u) {
-                for (uint32_t v = 0; v < 2U; ++v) {
-                    jl[u][v] = rr[u] * rr[v];
-                }
-            }
+            jl[0][0] = rr[0] * rr[0];
+            jl[1][1] = rr[1] * rr[1];
+            jl[0][1] = jl[1][0] = rr[0] * rr[1];
         }
     }
     /* Projection onto cone-and-disc = radial clip of the projection onto the cone. */
-    const hf_real_t mag = hf_sqrt(q[0] * q[0] + q[1] * q[1]);
-    *cone_mag = mag;
-    if (mag > r) {
+    const hf_real_t mag2 = q0 * q0 + q1 * q1;
+    if (mag2 > r * r) {
+        const hf_real_t mag = hf_sqrt(mag2);
+        *cone_mag = mag;
         const hf_real_t sc = r / mag;
         if (*on_ray) {
             jl[0][0] = jl[0][1] = jl[1][0] = jl[1][1] = HF_R(0.0);
         } else {
-            const hf_real_t u0 = q[0] / mag;
-            const hf_real_t u1 = q[1] / mag;
+            const hf_real_t u0 = q0 / mag;
+            const hf_real_t u1 = q1 / mag;
             jl[0][0] = sc * (HF_R(1.0) - u0 * u0);
             jl[1][1] = sc * (HF_R(1.0) - u1 * u1);
             jl[0][1] = jl[1][0] = -sc * u0 * u1;
         }
-        q[0] *= sc;
-        q[1] *= sc;
+        q0 *= sc;
+        q1 *= sc;
+    } else {
+        *cone_mag = hf_sqrt(mag2);
     }
-    *pu = q[0];
-    *pw = q[1];
+    *pu = q0;
+    *pw = q1;
 }
 
-/* f(y) into val/mode, T f into tf, dual value into *g, Hessian (sum T_i J_i T_i^T) into h. */
-static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool astern,
-                      hf_real_t tf[HF_DOF], hf_mat3_t *h, hf_real_t *g, uint32_t *nsat,
-                      hf_real_t *sup)
+/* Result of one dual evaluation. */
+typedef struct {
+    hf_real_t tf[HF_DOF]; /* T f(y), normalised */
+    hf_mat3_t h;          /* generalised Hessian sum T_i J_i T_i^T of -g */
+    hf_real_t g;          /* dual value (to be maximised) */
+    uint32_t nsat;        /* thrusters at a thrust limit (interval end, disc edge) */
+    uint32_t nray;        /* main propellers on a rudder-limit ray */
+} mp_dual_t;
+
+/* Symmetric 3x3 accumulator in 6 entries: 00, 01, 02, 11, 12, 22. */
+static void sym_add(hf_real_t s[6], const hf_real_t a[HF_DOF], const hf_real_t b[HF_DOF],
+                    const hf_real_t cx[HF_DOF], const hf_real_t cy[HF_DOF])
 {
-    tf[0] = tf[1] = tf[2] = HF_R(0.0);
-    *g = HF_R(0.0);
-    *sup = HF_R(0.0);
-    *nsat = 0;
-    if (h != NULL) {
-        for (uint32_t r = 0; r < HF_DOF; ++r) {
-            for (uint32_t c = 0; c < HF_DOF; ++c) {
-                h->m[r][c] = HF_R(0.0);
-            }
-        }
-    }
+    s[0] += a[0] * cx[0] + b[0] * cy[0];
+    s[1] += a[0] * cx[1] + b[0] * cy[1];
+    s[2] += a[0] * cx[2] + b[0] * cy[2];
+    s[3] += a[1] * cx[1] + b[1] * cy[1];
+    s[4] += a[1] * cx[2] + b[1] * cy[2];
+    s[5] += a[2] * cx[2] + b[2] * cy[2];
+}
+
+/* f(y) into val/mode, T f, the Hessian and the dual value into *e.
+ * A thruster whose wish w_i T_i^T y is inside its set contributes w_i T_i T_i^T (its part of
+ * T W^-1 T^T, precomputed in mthr) to the Hessian, w_i T_i T_i^T y to T f and -1/2 y^T w_i T_i
+ * T_i^T y to g; so only the thrusters at a limit are accumulated one by one (the rest is
+ * mfull minus their parts). */
+static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool astern, mp_dual_t *e)
+{
+    hf_real_t mact[6] = {HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0)};
+    hf_real_t hact[6] = {HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0)};
+    hf_real_t tf0 = HF_R(0.0);
+    hf_real_t tf1 = HF_R(0.0);
+    hf_real_t tf2 = HF_R(0.0);
+    hf_real_t g = HF_R(0.0);
+    uint32_t nsat = 0;
+    uint32_t nray = 0;
     for (uint32_t i = 0; i < self->n_thr; ++i) {
         if (((self->ready >> i) & 1U) == 0U || self->T.thr_ncol[i] == 0U) {
             self->mode[i] = MODE_OFF;
             continue;
         }
         const hf_real_t w = self->winv[i];
-        const hf_real_t hi = hf_sqrt(w);
+        const hf_real_t hi = self->hi_n[i];
         const bool main = self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER;
+        const uint32_t j = self->T.thr_col[i];
+        const hf_real_t *mi = self->mthr[i];
         if (self->T.thr_ncol[i] == 1U || (main && astern)) {
-            hf_real_t c[HF_DOF];
+            const hf_real_t *c;
             if (main) {
-                angle_col(self, i, self->dir[i], c);
+                c = self->cast[i];
                 self->mode[i] = MODE_ASTERN;
                 self->ang[i] = self->dir[i];
             } else {
-                tcol(self, self->T.thr_col[i], c);
+                c = self->coln[j];
                 self->mode[i] = MODE_AXIAL;
             }
-            const hf_real_t lo = -self->max_rev[i] / self->f_ref;
+            const hf_real_t lo = -self->lo_n[i];
             const hf_real_t v = c[0] * y[0] + c[1] * y[1] + c[2] * y[2];
             const hf_real_t wish = w * v;
-            const hf_real_t f = hf_clamp(wish, lo, hi);
-            const hf_real_t jac = (wish > lo && wish < hi) ? w : HF_R(0.0);
-            *nsat += jac == HF_R(0.0) && wish != HF_R(0.0);
-            self->val[i][0] = f;
-            *g += HF_R(0.5) * f * f / w - v * f;
-            *sup += hf_max(v * hi, v * lo); /* support function of the interval */
-            for (uint32_t r = 0; r < HF_DOF; ++r) {
-                tf[r] += c[r] * f;
+            const bool free = wish > lo && wish < hi;
+            if (free && !main) {
+                self->val[i][0] = wish;
+                continue;
             }
-            if (h != NULL) {
-                add_outer(h, c, jac);
+            const hf_real_t f = free ? wish : hf_clamp(wish, lo, hi);
+            nsat += !free && wish != HF_R(0.0);
+            self->val[i][0] = f;
+            for (uint32_t k = 0; k < 6U; ++k) {
+                mact[k] += mi[k];
+            }
+            g += HF_R(0.5) * f * f * self->wi[i] - v * f;
+            tf0 += c[0] * f;
+            tf1 += c[1] * f;
+            tf2 += c[2] * f;
+            if (free) {
+                const hf_real_t a[HF_DOF] = {w * c[0], w * c[1], w * c[2]};
+                const hf_real_t z[HF_DOF] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
+                sym_add(hact, a, z, c, z);
             }
             continue;
         }
-        hf_real_t cx[HF_DOF];
-        hf_real_t cy[HF_DOF];
-        tcol(self, self->T.thr_col[i], cx);
-        tcol(self, self->T.thr_col[i] + 1U, cy);
+        const hf_real_t *cx = self->coln[j];
+        const hf_real_t *cy = self->coln[j + 1U];
         const hf_real_t vx = cx[0] * y[0] + cx[1] * y[1] + cx[2] * y[2];
         const hf_real_t vy = cy[0] * y[0] + cy[1] * y[1] + cy[2] * y[2];
-        hf_real_t f[2] = {w * vx, w * vy};
-        hf_real_t jb[2][2];
+        hf_real_t f0 = w * vx;
+        hf_real_t f1 = w * vy;
+        hf_real_t j00;
+        hf_real_t j01;
+        hf_real_t j11;
         if (main) {
-            /* Shaft frame, project onto cone and disc, back to the body frame. */
-            const hf_real_t cd = hf_cos(self->dir[i]);
-            const hf_real_t sd = hf_sin(self->dir[i]);
-            hf_real_t p[2];
-            p[0] = f[0] * cd + f[1] * sd;
-            p[1] = -f[0] * sd + f[1] * cd;
+            const hf_real_t cd = self->cdir[i];
+            const hf_real_t sd = self->sdir[i];
+            const hf_real_t p0 = f0 * cd + f1 * sd;
+            const hf_real_t p1 = -f0 * sd + f1 * cd;
+            if (p0 > HF_R(0.0) && p1 <= p0 * self->tmax[i] && p1 >= p0 * self->tmin[i] &&
+                p0 * p0 + p1 * p1 <= w) {
+                self->mode[i] = MODE_AZ;
+                self->val[i][0] = f0;
+                self->val[i][1] = f1;
+                continue; /* inside cone and disc */
+            }
+            hf_real_t q0 = p0;
+            hf_real_t q1 = p1;
             hf_real_t jl[2][2];
             bool on_ray;
             hf_real_t cmag;
-            proj_cone_disc(self, i, &p[0], &p[1], hi, jl, &on_ray, &cmag);
-            *sup += hi * cmag / w; /* support of cone-and-disc: r |P_cone(v)| */
-            f[0] = p[0] * cd - p[1] * sd;
-            f[1] = p[0] * sd + p[1] * cd;
-            /* jb = R jl R^T, R = [[cd, -sd], [sd, cd]]. */
-            const hf_real_t rm[2][2] = {{cd, -sd}, {sd, cd}};
-            for (uint32_t u = 0; u < 2U; ++u) {
-                for (uint32_t v = 0; v < 2U; ++v) {
-                    hf_real_t acc = HF_R(0.0);
-                    for (uint32_t a = 0; a < 2U; ++a) {
-                        for (uint32_t b = 0; b < 2U; ++b) {
-                            acc += rm[u][a] * jl[a][b] * rm[v][b];
-                        }
-                    }
-                    jb[u][v] = w * acc;
-                }
-            }
-            *nsat += on_ray;
+            proj_cone_disc(self, i, &q0, &q1, hi, jl, &on_ray, &cmag);
+            f0 = q0 * cd - q1 * sd;
+            f1 = q0 * sd + q1 * cd;
+            /* J = w R jl R^T, R = [[cd, -sd], [sd, cd]]. */
+            const hf_real_t a00 = cd * jl[0][0] - sd * jl[1][0];
+            const hf_real_t a01 = cd * jl[0][1] - sd * jl[1][1];
+            const hf_real_t a10 = sd * jl[0][0] + cd * jl[1][0];
+            const hf_real_t a11 = sd * jl[0][1] + cd * jl[1][1];
+            j00 = w * (a00 * cd - a01 * sd);
+            j01 = w * (a00 * sd + a01 * cd);
+            j11 = w * (a10 * sd + a11 * cd);
+            nray += on_ray;
+            nsat += cmag > hi;
         } else {
-            const hf_real_t mag = hf_sqrt(f[0] * f[0] + f[1] * f[1]);
-            *sup += hi * mag / w; /* support of the disc: r |v| */
-            if (mag > hi) {
-                const hf_real_t sc = hi / mag;
-                const hf_real_t u0 = f[0] / mag;
-                const hf_real_t u1 = f[1] / mag;
-                jb[0][0] = w * sc * (HF_R(1.0) - u0 * u0);
-                jb[1][1] = w * sc * (HF_R(1.0) - u1 * u1);
-                jb[0][1] = jb[1][0] = -w * sc * u0 * u1;
-                f[0] *= sc;
-                f[1] *= sc;
-                *nsat += 1U;
-            } else {
-                jb[0][0] = jb[1][1] = w;
-                jb[0][1] = jb[1][0] = HF_R(0.0);
+            const hf_real_t mag2 = f0 * f0 + f1 * f1;
+            if (mag2 <= w) { /* |f| <= hi, hi^2 = w */
+                self->mode[i] = MODE_AZ;
+                self->val[i][0] = f0;
+                self->val[i][1] = f1;
+                continue;
             }
+            const hf_real_t mag = hf_sqrt(mag2);
+            const hf_real_t sc = hi / mag;
+            const hf_real_t u0 = f0 / mag;
+            const hf_real_t u1 = f1 / mag;
+            j00 = w * sc * (HF_R(1.0) - u0 * u0);
+            j11 = w * sc * (HF_R(1.0) - u1 * u1);
+            j01 = -w * sc * u0 * u1;
+            f0 *= sc;
+            f1 *= sc;
+            nsat += 1U;
         }
         self->mode[i] = MODE_AZ;
-        self->val[i][0] = f[0];
-        self->val[i][1] = f[1];
-        *g += HF_R(0.5) * (f[0] * f[0] + f[1] * f[1]) / w - vx * f[0] - vy * f[1];
-        for (uint32_t r = 0; r < HF_DOF; ++r) {
-            tf[r] += cx[r] * f[0] + cy[r] * f[1];
+        self->val[i][0] = f0;
+        self->val[i][1] = f1;
+        for (uint32_t k = 0; k < 6U; ++k) {
+            mact[k] += mi[k];
         }
-        if (h != NULL) {
-            for (uint32_t r = 0; r < HF_DOF; ++r) {
-                for (uint32_t c = 0; c < HF_DOF; ++c) {
-                    h->m[r][c] += jb[0][0] * cx[r] * cx[c] + jb[0][1] * cx[r] * cy[c] +
-                                  jb[1][0] * cy[r] * cx[c] + jb[1][1] * cy[r] * cy[c];
-                }
-            }
-        }
+        g += HF_R(0.5) * (f0 * f0 + f1 * f1) * self->wi[i] - vx * f0 - vy * f1;
+        tf0 += cx[0] * f0 + cy[0] * f1;
+        tf1 += cx[1] * f0 + cy[1] * f1;
+        tf2 += cx[2] * f0 + cy[2] * f1;
+        /* H_i = [cx cy] J [cx cy]^T: a = J00 cx + J01 cy, b = J01 cx + J11 cy. */
+        const hf_real_t a[HF_DOF] = {j00 * cx[0] + j01 * cy[0], j00 * cx[1] + j01 * cy[1],
+                                     j00 * cx[2] + j01 * cy[2]};
+        const hf_real_t b[HF_DOF] = {j01 * cx[0] + j11 * cy[0], j01 * cx[1] + j11 * cy[1],
+                                     j01 * cx[2] + j11 * cy[2]};
+        sym_add(hact, a, b, cx, cy);
     }
-    *g += y[0] * self->dual_tau[0] + y[1] * self->dual_tau[1] + y[2] * self->dual_tau[2];
+    /* The free thrusters: M_free = T W^-1 T^T (ready) minus the accumulated parts. */
+    const hf_mat3_t *mf = &self->mfull;
+    const hf_real_t m00 = mf->m[0][0] - mact[0];
+    const hf_real_t m01 = mf->m[0][1] - mact[1];
+    const hf_real_t m02 = mf->m[0][2] - mact[2];
+    const hf_real_t m11 = mf->m[1][1] - mact[3];
+    const hf_real_t m12 = mf->m[1][2] - mact[4];
+    const hf_real_t m22 = mf->m[2][2] - mact[5];
+    const hf_real_t my0 = m00 * y[0] + m01 * y[1] + m02 * y[2];
+    const hf_real_t my1 = m01 * y[0] + m11 * y[1] + m12 * y[2];
+    const hf_real_t my2 = m02 * y[0] + m12 * y[1] + m22 * y[2];
+    e->tf[0] = tf0 + my0;
+    e->tf[1] = tf1 + my1;
+    e->tf[2] = tf2 + my2;
+    e->h.m[0][0] = m00 + hact[0];
+    e->h.m[0][1] = e->h.m[1][0] = m01 + hact[1];
+    e->h.m[0][2] = e->h.m[2][0] = m02 + hact[2];
+    e->h.m[1][1] = m11 + hact[3];
+    e->h.m[1][2] = e->h.m[2][1] = m12 + hact[4];
+    e->h.m[2][2] = m22 + hact[5];
+    e->g = g - HF_R(0.5) * (y[0] * my0 + y[1] * my1 + y[2] * my2) + y[0] * self->dual_tau[0] +
+           y[1] * self->dual_tau[1] + y[2] * self->dual_tau[2];
+    e->nsat = nsat;
+    e->nray = nray;
 }
 
-static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool astern,
-                        uint32_t *flags, uint32_t *iters)
+/* Support function of the feasible set in the direction T^T y: max over feasible f of y^T T f
+ * (interval: max(v hi, v lo); disc: r |v|; cone and disc: r |P_cone(v)|). */
+static hf_real_t dual_support(const hf_minpower_t *self, const hf_real_t y[HF_DOF], bool astern)
 {
-    hf_real_t y[HF_DOF];
-    hf_real_t tf[HF_DOF];
-    hf_real_t g;
-    hf_mat3_t h;
-    uint32_t nsat = 0;
-    hf_real_t sup;
+    hf_real_t sup = HF_R(0.0);
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (((self->ready >> i) & 1U) == 0U || self->T.thr_ncol[i] == 0U) {
+            continue;
+        }
+        const hf_real_t hi = self->hi_n[i];
+        const bool main = self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER;
+        const uint32_t j = self->T.thr_col[i];
+        if (self->T.thr_ncol[i] == 1U || (main && astern)) {
+            const hf_real_t *c = main ? self->cast[i] : self->coln[j];
+            const hf_real_t v = c[0] * y[0] + c[1] * y[1] + c[2] * y[2];
+            sup += hf_max(v * hi, -v * self->lo_n[i]);
+            continue;
+        }
+        const hf_real_t *cx = self->coln[j];
+        const hf_real_t *cy = self->coln[j + 1U];
+        const hf_real_t vx = cx[0] * y[0] + cx[1] * y[1] + cx[2] * y[2];
+        const hf_real_t vy = cy[0] * y[0] + cy[1] * y[1] + cy[2] * y[2];
+        if (main) {
+            hf_real_t p0 = vx * self->cdir[i] + vy * self->sdir[i];
+            hf_real_t p1 = -vx * self->sdir[i] + vy * self->cdir[i];
+            hf_real_t jl[2][2];
+            bool on_ray;
+            hf_real_t cmag;
+            /* radius large enough not to clip: only the cone projection's length is used */
+            proj_cone_disc(self, i, &p0, &p1, HF_R(2.0) * (hf_fabs(p0) + hf_fabs(p1)) + HF_R(1.0),
+                           jl, &on_ray, &cmag);
+            sup += hi * cmag;
+        } else {
+            sup += hi * hf_sqrt(vx * vx + vy * vy);
+        }
+    }
+    return sup;
+}
+
+/* Semi-smooth Newton on the dual from y_start. On success (T f = tau_n within a quarter of
+ * MP_FEAS_TOL) val/mode hold f(y) and the SATURATED / RUDDER_LIMIT bits of the result are
+ * OR-ed into *flags. Every iteration is one evaluation when the full step is accepted (the
+ * trial point's evaluation, Hessian included, becomes the next iterate's). */
+static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool astern,
+                        const hf_real_t y_start[HF_DOF], uint32_t *flags, uint32_t *iters)
+{
+    hf_real_t y[HF_DOF] = {y_start[0], y_start[1], y_start[2]};
+    mp_dual_t cur;
+    mp_dual_t trial;
     self->dual_tau[0] = tau_n[0];
     self->dual_tau[1] = tau_n[1];
     self->dual_tau[2] = tau_n[2];
-    /* Start at the unconstrained multiplier y = (T W^-1 T^T)^-1 tau. */
-    hf_mat3_vec(&self->minv, tau_n, y);
-    const hf_real_t tol = HF_R(0.25) * MP_FEAS_TOL * hf_max(HF_R(1.0), inf_norm3(tau_n));
+    const hf_real_t tn_norm = hf_max(HF_R(1.0), inf_norm3(tau_n));
+    const hf_real_t tol = HF_R(0.25) * MP_FEAS_TOL * tn_norm;
+    hf_real_t r_prev = HF_R(0.0);
+    dual_eval(self, y, astern, &cur);
     for (uint32_t it = 0; it < HF_MP_NEWTON_ITER; ++it) {
         ++*iters;
-        dual_eval(self, y, astern, tf, &h, &g, &nsat, &sup);
-        const hf_real_t r[HF_DOF] = {tau_n[0] - tf[0], tau_n[1] - tf[1], tau_n[2] - tf[2]};
+        const hf_real_t r[HF_DOF] = {tau_n[0] - cur.tf[0], tau_n[1] - cur.tf[1],
+                                     tau_n[2] - cur.tf[2]};
         if (inf_norm3(r) <= tol) {
-            if (nsat > 0U) {
-                *flags |= HF_MP_FLAG_SATURATED;
-            }
+            *flags |= (cur.nsat > 0U ? HF_MP_FLAG_SATURATED : 0U) |
+                      (cur.nray > 0U ? HF_MP_FLAG_RUDDER_LIMIT : 0U);
             return true;
         }
         /* Separation certificate: y^T tau > max over the feasible set of y^T T f proves tau
-         * infeasible (for this main-propeller half-plane); stop early. */
-        const hf_real_t ytau = y[0] * tau_n[0] + y[1] * tau_n[1] + y[2] * tau_n[2];
-        const hf_real_t ynorm = hf_fabs(y[0]) + hf_fabs(y[1]) + hf_fabs(y[2]);
-        if (ytau - sup > MP_SEP_TOL * ynorm * hf_max(HF_R(1.0), inf_norm3(tau_n))) {
-            return false;
+         * infeasible (for this main-propeller half-plane); stop early. Evaluated only when the
+         * residual did not drop tenfold in the last step (no quadratic convergence: likely
+         * infeasible), which saves its cost on the common feasible solve. */
+        const hf_real_t rn = inf_norm3(r);
+        if (it > 0U && rn > HF_R(0.1) * r_prev) {
+            const hf_real_t ytau = y[0] * tau_n[0] + y[1] * tau_n[1] + y[2] * tau_n[2];
+            const hf_real_t ynorm = hf_fabs(y[0]) + hf_fabs(y[1]) + hf_fabs(y[2]);
+            if (ytau - dual_support(self, y, astern) > MP_SEP_TOL * ynorm * tn_norm) {
+                return false;
+            }
         }
+        r_prev = rn;
         /* Levenberg term keeps the step defined when every thruster is at a limit. */
+        hf_mat3_t h = cur.h;
         const hf_real_t tr = h.m[0][0] + h.m[1][1] + h.m[2][2];
         const hf_real_t mu = MP_NEWTON_MU * (tr > HF_R(0.0) ? tr : HF_R(1.0));
         for (uint32_t k = 0; k < HF_DOF; ++k) {
@@ -898,15 +1059,17 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
         bool accepted = false;
         for (uint32_t ls = 0; ls < MP_NEWTON_LS; ++ls) {
             const hf_real_t yt[HF_DOF] = {y[0] + t * d[0], y[1] + t * d[1], y[2] + t * d[2]};
-            hf_real_t tft[HF_DOF];
-            hf_real_t gt;
-            uint32_t ns;
-            hf_real_t st;
-            dual_eval(self, yt, astern, tft, NULL, &gt, &ns, &st);
-            if (gt >= g + HF_R(1e-4) * t * slope) {
+            dual_eval(self, yt, astern, &trial);
+            /* Armijo on the dual value; near the optimum the increase (~ |r|^2) is below the
+             * rounding of g, so a step that halves the residual is accepted as well. */
+            const hf_real_t rt[HF_DOF] = {tau_n[0] - trial.tf[0], tau_n[1] - trial.tf[1],
+                                          tau_n[2] - trial.tf[2]};
+            if (trial.g >= cur.g + HF_R(1e-4) * t * slope ||
+                inf_norm3(rt) <= HF_R(0.5) * inf_norm3(r)) {
                 y[0] = yt[0];
                 y[1] = yt[1];
                 y[2] = yt[2];
+                cur = trial;
                 accepted = true;
                 break;
             }
@@ -917,6 +1080,42 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
         }
     }
     return false;
+}
+
+/* Shaft-frame sign of a main propeller's thrust in an SI result: true when it pushes astern. */
+static bool main_astern(const hf_minpower_t *self, const hf_real_t f[HF_MAX_GEN])
+{
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER && ((self->ready >> i) & 1U) != 0U) {
+            const uint32_t j = self->T.thr_col[i];
+            if (f[j] * self->cdir[i] + f[j + 1U] * self->sdir[i] < HF_R(0.0)) {
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
+/* The active-set pass met tau with a thrust or rudder limit active. Fixing a thruster at its
+ * limit in a fixed direction (azimuth scaled back along its wish, main propeller on a ray) is
+ * feasible but not optimal: the optimum lets it slide along its circle, and a fixed thruster is
+ * never released. Finish with the exact convex solver (dual Newton, the same problem in the
+ * main propeller's half-plane of the pass) warm-started from the pass's multiplier; keep the
+ * cheaper of the two (the Newton result, unless rounding says otherwise). pass_f holds the
+ * result either way. */
+static void polish(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], uint32_t *flags,
+                   uint32_t *iters)
+{
+    const hf_real_t cost_as = hf_minpower_cost(self, self->pass_f);
+    const bool astern = main_astern(self, self->pass_f);
+    copy_f(self->save_f, self->pass_f, self->T.m);
+    uint32_t nf = 0;
+    if (dual_newton(self, tau_n, astern, self->y_as, &nf, iters) &&
+        compose_and_check(self, tau_n) && hf_minpower_cost(self, self->pass_f) <= cost_as) {
+        *flags = (*flags & ~(HF_MP_FLAG_SATURATED | HF_MP_FLAG_RUDDER_LIMIT)) | nf;
+        return;
+    }
+    copy_f(self->pass_f, self->save_f, self->T.m);
 }
 
 /* One allocation pass for the normalised demand tau_n: closed form, then the rudder procedure
@@ -939,6 +1138,7 @@ static bool run_pass(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], uint32_
         ++*iters;
         if (it == 0U) {
             /* Nothing is active yet: the precomputed closed form, 3 m multiply-adds. */
+            hf_mat3_vec(&self->minv, tau_n, self->y_as);
             for (uint32_t j = 0; j < self->T.m; ++j) {
                 const uint32_t i = self->T.col_thr[j];
                 const uint32_t s = j - self->T.thr_col[i];
@@ -965,6 +1165,10 @@ static bool run_pass(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], uint32_
         break;
     }
     if (compose_and_check(self, tau_n)) {
+        if (self->cfg.rudder_mode == HF_MP_RUDDER_FREE &&
+            (*flags & (HF_MP_FLAG_SATURATED | HF_MP_FLAG_RUDDER_LIMIT)) != 0U) {
+            polish(self, tau_n, flags, iters);
+        }
         return true;
     }
     /* The active-set heuristic did not meet tau. Before calling it infeasible, solve the convex
@@ -978,7 +1182,9 @@ static bool run_pass(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], uint32_
     }
     for (uint32_t attempt = 0; attempt < 2U; ++attempt) {
         const bool a = attempt == 0U ? astern : !astern;
-        if (dual_newton(self, tau_n, a, flags, iters) && compose_and_check(self, tau_n)) {
+        hf_real_t y0[HF_DOF];
+        hf_mat3_vec(&self->minv, tau_n, y0); /* the unconstrained multiplier */
+        if (dual_newton(self, tau_n, a, y0, flags, iters) && compose_and_check(self, tau_n)) {
             return true;
         }
         if (!self->has_main) {
@@ -986,6 +1192,239 @@ static bool run_pass(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], uint32_
         }
     }
     return false;
+}
+
+/* ---- fast paths ----------------------------------------------------------------------------
+ * Taken when the factors are current and the ready set has full rank (FREE rudder mode for the
+ * rudder and exact paths). Each either writes the complete output and returns true, or returns
+ * false and leaves the output to the general path. */
+
+/* Limits of thruster i on the normalised generalised thrusts v (its columns), without sqrt or
+ * atan2: tunnel/fixed -lo <= v <= hi; azimuth |f|^2 <= hi^2; main propeller |f|^2 <= hi^2 and
+ * inside the rudder cone (u >= 0, u tan(min) <= w <= u tan(max), shaft frame). */
+static bool within(const hf_minpower_t *self, uint32_t i, const hf_real_t *v)
+{
+    if (self->T.thr_ncol[i] == 1U) {
+        return v[0] <= self->hi_n[i] && v[0] >= -self->lo_n[i];
+    }
+    if (v[0] * v[0] + v[1] * v[1] > self->winv[i]) {
+        return false;
+    }
+    if (self->type[i] != (uint8_t)HF_THR_MAIN_RUDDER) {
+        return true;
+    }
+    const hf_real_t u = v[0] * self->cdir[i] + v[1] * self->sdir[i];
+    const hf_real_t w = -v[0] * self->sdir[i] + v[1] * self->cdir[i];
+    return u >= HF_R(0.0) && w <= u * self->tmax[i] && w >= u * self->tmin[i];
+}
+
+/* Thrusters (other than skip) outside their limits in fv; *last = the last one found. */
+static uint32_t count_violations(const hf_minpower_t *self, uint32_t skip, uint32_t *last)
+{
+    uint32_t n = 0;
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (i == skip || ((self->ready >> i) & 1U) == 0U || self->T.thr_ncol[i] == 0U) {
+            continue;
+        }
+        if (!within(self, i, &self->fv[self->T.thr_col[i]])) {
+            ++n;
+            *last = i;
+        }
+    }
+    return n;
+}
+
+/* Write the output from fv (normalised) with the given flags; cost = sum fv_j^2 / winv. */
+static void fast_output(hf_minpower_t *self, uint32_t flags, uint32_t iters,
+                        hf_minpower_output_t *out)
+{
+    const hf_real_t fr = self->f_ref;
+    hf_real_t cost = HF_R(0.0);
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        const hf_real_t v = self->fv[j];
+        out->f[j] = v * fr;
+        cost += v * v * self->wc[j];
+    }
+    out->cost = cost;
+    out->flags = flags;
+    out->iterations = iters;
+    out->passes = 1;
+}
+
+/* Rudder-only limit (FREE mode): main propeller i left its cone in the closed form and every
+ * other thruster is inside its limits. Replacing its two columns by one axial column at body
+ * angle a keeps T W^-1 T^T except for the direction across the ray, b = (-sin a, cos a) in
+ * (fx, fy): M' = M - w c_b c_b^T, a rank-one downdate, so (Sherman-Morrison)
+ *     y' = y0 + s M^-1 c_b,   s = w (c_b . y0) / (1 - w c_b . M^-1 c_b),   y0 = M^-1 tau,
+ * and f_j = w_j c_j . y' (seed eq. 23 on the modified problem). A ray solution is optimal when
+ * the thrust along it is >= 0 and the multiplier of "nothing across the ray", w c_b . y', points
+ * out of the cone (the wish lies beyond that limit). In the astern half-plane the shaft axis is
+ * the other candidate (astern along -x only) and the cheaper one is kept, as in the general
+ * path. Writes fv and returns the cost, or a negative value when M' is singular. */
+static hf_real_t ray_solve(hf_minpower_t *self, uint32_t i, const hf_real_t ray[2],
+                           const hf_real_t y0[HF_DOF], hf_real_t *val, hf_real_t *cross)
+{
+    const uint32_t jm = self->T.thr_col[i];
+    const hf_real_t *cx = self->coln[jm];
+    const hf_real_t *cy = self->coln[jm + 1U];
+    const hf_real_t w = self->winv[i];
+    const hf_real_t cb[HF_DOF] = {-ray[1] * cx[0] + ray[0] * cy[0],
+                                  -ray[1] * cx[1] + ray[0] * cy[1],
+                                  -ray[1] * cx[2] + ray[0] * cy[2]};
+    hf_real_t u[HF_DOF];
+    hf_mat3_vec(&self->minv, cb, u);
+    const hf_real_t den = HF_R(1.0) - w * (cb[0] * u[0] + cb[1] * u[1] + cb[2] * u[2]);
+    if (!(den > MP_CHOL_TOL)) {
+        return HF_R(-1.0);
+    }
+    const hf_real_t s = w * (cb[0] * y0[0] + cb[1] * y0[1] + cb[2] * y0[2]) / den;
+    const hf_real_t y[HF_DOF] = {y0[0] + s * u[0], y0[1] + s * u[1], y0[2] + s * u[2]};
+    hf_real_t cost = HF_R(0.0);
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        const uint32_t k = self->T.col_thr[j];
+        const hf_real_t *c = self->coln[j];
+        const hf_real_t v = ((self->ready >> k) & 1U) != 0U
+                                ? self->winv[k] * (c[0] * y[0] + c[1] * y[1] + c[2] * y[2])
+                                : HF_R(0.0);
+        self->fv[j] = v;
+    }
+    /* Main propeller: thrust along the ray (the two components above are its wish). */
+    const hf_real_t wx = self->fv[jm];
+    const hf_real_t wy = self->fv[jm + 1U];
+    *val = wx * ray[0] + wy * ray[1];
+    *cross = -wx * ray[1] + wy * ray[0];
+    self->fv[jm] = *val * ray[0];
+    self->fv[jm + 1U] = *val * ray[1];
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        cost += self->fv[j] * self->fv[j] * self->wc[j];
+    }
+    return cost;
+}
+
+static bool fast_rudder(hf_minpower_t *self, const hf_real_t tau[HF_DOF],
+                        const hf_real_t tn[HF_DOF], uint32_t i, hf_minpower_output_t *out)
+{
+    const uint32_t jm = self->T.thr_col[i];
+    const hf_real_t u = self->fv[jm] * self->cdir[i] + self->fv[jm + 1U] * self->sdir[i];
+    const hf_real_t w = -self->fv[jm] * self->sdir[i] + self->fv[jm + 1U] * self->cdir[i];
+    if (u * u + w * w <= MP_TINY * MP_TINY ||
+        (u >= HF_R(0.0) && w <= u * self->tmax[i] && w >= u * self->tmin[i])) {
+        return false; /* tiny, or only the magnitude is over: not a rudder case */
+    }
+    /* Nearest rudder limit: the side of the cone the wish is on. */
+    const uint32_t side = (u >= HF_R(0.0) ? w > u * self->tmax[i] : w > HF_R(0.0)) ? 1U : 0U;
+    hf_real_t y0[HF_DOF];
+    hf_mat3_vec(&self->minv, tn, y0);
+    hf_real_t val;
+    hf_real_t cross;
+    bool astern = false;
+    hf_real_t cost = ray_solve(self, i, self->blim[i][side], y0, &val, &cross);
+    if (u < HF_R(0.0)) {
+        /* Astern half-plane: also the shaft axis; keep the cheaper (ties go astern). */
+        const hf_real_t shaft[2] = {self->cdir[i], self->sdir[i]};
+        hf_real_t val_a;
+        hf_real_t cross_a;
+        const hf_real_t cost_a = ray_solve(self, i, shaft, y0, &val_a, &cross_a);
+        if (cost_a < HF_R(0.0)) {
+            return false;
+        }
+        if (!(cost < cost_a)) {
+            astern = true;
+            cost = cost_a;
+            val = val_a;
+        } else {
+            cost = ray_solve(self, i, self->blim[i][side], y0, &val, &cross);
+        }
+    }
+    if (cost < HF_R(0.0)) {
+        return false;
+    }
+    uint32_t last = 0;
+    if (count_violations(self, i, &last) != 0U) {
+        return false;
+    }
+    if (astern) {
+        if (!(val <= self->hi_n[i] && val >= -self->lo_n[i])) {
+            return false;
+        }
+    } else if (!(val >= HF_R(0.0) && val <= self->hi_n[i] &&
+                 (side == 1U ? cross >= HF_R(0.0) : cross <= HF_R(0.0)))) {
+        return false;
+    }
+    uint32_t flags = astern ? 0U : HF_MP_FLAG_RUDDER_LIMIT;
+    if (astern && val < HF_R(0.0)) {
+        flags |= HF_MP_FLAG_ASTERN;
+    }
+    fast_output(self, flags, 2U, out);
+    apply_T(self, out->f, out->tau_achieved);
+    (void)tau;
+    if (!astern) {
+        self->err.rudder_limited++;
+    }
+    return true;
+}
+
+/* Closed form with no active limit (the common tick): f = pinv tau (3 m multiply-adds), every
+ * thruster checked without sqrt/atan2. T f = tau holds to rounding for this solution (the gain
+ * is a right inverse of T at full rank), so tau_achieved is the demand itself. Falls to the
+ * rudder update when only a main propeller's rudder limit is violated. */
+static bool fast_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], const hf_real_t tn[HF_DOF],
+                      hf_minpower_output_t *out)
+{
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        self->fv[j] =
+            self->pinv[j][0] * tn[0] + self->pinv[j][1] * tn[1] + self->pinv[j][2] * tn[2];
+    }
+    uint32_t last = 0;
+    const uint32_t nv = count_violations(self, HF_MAX_THRUSTERS, &last);
+    if (nv == 0U) {
+        fast_output(self, 0U, 1U, out);
+        out->tau_achieved[0] = tau[0];
+        out->tau_achieved[1] = tau[1];
+        out->tau_achieved[2] = tau[2];
+        return true;
+    }
+    if (nv == 1U && self->type[last] == (uint8_t)HF_THR_MAIN_RUDDER &&
+        self->cfg.rudder_mode == HF_MP_RUDDER_FREE) {
+        return fast_rudder(self, tau, tn, last, out);
+    }
+    return false;
+}
+
+/* Any other active limit (FREE mode, main propellers ahead in the closed form): the exact
+ * convex solver (dual Newton) from the unconstrained multiplier, in the forward half-plane, as
+ * the general path would end after its active-set pass and polish. False (general path) when it
+ * does not meet tau: infeasible demands, or astern needed. */
+static bool fast_exact(hf_minpower_t *self, const hf_real_t tn[HF_DOF], hf_minpower_output_t *out)
+{
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER && ((self->ready >> i) & 1U) != 0U) {
+            const uint32_t j = self->T.thr_col[i];
+            if (self->fv[j] * self->cdir[i] + self->fv[j + 1U] * self->sdir[i] < HF_R(0.0)) {
+                return false;
+            }
+        }
+    }
+    hf_real_t y0[HF_DOF];
+    hf_mat3_vec(&self->minv, tn, y0);
+    uint32_t flags = 0;
+    uint32_t iters = 0;
+    if (!dual_newton(self, tn, false, y0, &flags, &iters) || !compose_and_check(self, tn)) {
+        return false;
+    }
+    copy_f(out->f, self->pass_f, self->T.m);
+    out->flags = flags;
+    out->iterations = iters;
+    out->passes = 1;
+    out->cost = hf_minpower_cost(self, out->f);
+    apply_T(self, out->f, out->tau_achieved);
+    if ((flags & HF_MP_FLAG_SATURATED) != 0U) {
+        self->err.saturated++;
+    }
+    if ((flags & HF_MP_FLAG_RUDDER_LIMIT) != 0U) {
+        self->err.rudder_limited++;
+    }
+    return true;
 }
 
 /* Under-actuation (rank < 3): the part of tau the ready thrusters can produce, chosen by the
@@ -1104,11 +1543,12 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
         return;
     }
     self->err.steps++;
-    zero_out(self, out);
+    out->m = self->T.m;
     out->flags = 0;
     out->iterations = 0;
     out->passes = 0;
     if (tau == NULL || !tau_finite(tau)) {
+        zero_out(self, out);
         out->flags = HF_MP_FLAG_BAD_INPUT;
         self->err.bad_input++;
         return;
@@ -1117,6 +1557,7 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
     hf_real_t tn[HF_DOF];
     to_norm(self, tau, tn);
     if (self->ready == 0U || self->rank == 0U) {
+        zero_out(self, out);
         out->flags = HF_MP_FLAG_NO_THRUSTER;
         if (inf_norm3(tn) > HF_R(0.0)) {
             out->flags |= HF_MP_FLAG_INFEASIBLE;
@@ -1124,6 +1565,15 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
         }
         return;
     }
+    if (self->rank == HF_DOF && !self->cfg.general_only) {
+        if (fast_step(self, tau, tn, out)) {
+            return;
+        }
+        if (self->cfg.rudder_mode == HF_MP_RUDDER_FREE && fast_exact(self, tn, out)) {
+            return;
+        }
+    }
+    zero_out(self, out);
     hf_real_t target[HF_DOF] = {tn[0], tn[1], tn[2]};
     uint32_t flags = 0;
     if (self->rank < HF_DOF) {

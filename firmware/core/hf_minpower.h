@@ -69,12 +69,19 @@ typedef struct {
     /// permutation. Default {2, 1, 0}: yaw kept first (a heading loss turns the hull beam-on
     /// to the weather and multiplies the load), then sway, then surge.
     uint8_t priority[HF_DOF];
+    /// false (default, also what a zeroed struct gives): hf_minpower_step takes the fast
+    /// paths (closed form with no active limit; rudder-only limit by a rank-one update).
+    /// true: every call goes through the general active-set path (for tests and comparisons:
+    /// both give the same result to rounding).
+    bool general_only;
 } hf_minpower_config_t;
 
 /// Result of one allocation.
 typedef struct {
     uint32_t m;                     ///< number of generalised thrusts (columns of T)
-    hf_real_t f[HF_MAX_GEN];        ///< generalised thrusts in hf_cfgmat_t column order, N
+    hf_real_t f[HF_MAX_GEN];        ///< generalised thrusts in hf_cfgmat_t column order, N; the
+                                    ///< result is f[0 .. m-1] (the fast paths write only those; bad
+                                    ///< input, no thruster and the general path zero the rest)
     hf_real_t tau_achieved[HF_DOF]; ///< T f: N, N, N m
     hf_real_t cost;                 ///< f^T W f = sum (f_j / max_fwd_j)^2, dimensionless
     uint32_t flags;                 ///< HF_MP_FLAG_* bits
@@ -120,14 +127,29 @@ typedef struct {
     hf_mask_t all_mask; ///< thrusters that have columns
     bool has_main;      ///< at least one main propeller with rudder
 
+    /* Geometry-only data (init). */
+    hf_real_t coln[HF_MAX_GEN][HF_DOF];       ///< normalised columns of T (moment row / l_ref)
+    hf_real_t cdir[HF_MAX_THRUSTERS];         ///< cos direction_rad
+    hf_real_t sdir[HF_MAX_THRUSTERS];         ///< sin direction_rad
+    hf_real_t tmin[HF_MAX_THRUSTERS];         ///< tan angle_min_rad (main propeller)
+    hf_real_t tmax[HF_MAX_THRUSTERS];         ///< tan angle_max_rad
+    hf_real_t rlim[HF_MAX_THRUSTERS][2][2];   ///< shaft-frame unit rays at [0] min, [1] max
+    hf_real_t blim[HF_MAX_THRUSTERS][2][2];   ///< body-frame unit rays (cos, sin of dir + limit)
+    hf_real_t cast[HF_MAX_THRUSTERS][HF_DOF]; ///< normalised column along the shaft (main)
+
     /* Factors for the current readiness mask (rebuilt when it or a limit changes). */
     bool valid;
     hf_mask_t ready;
-    uint32_t rank;                      ///< numerical rank of T over the ready columns
-    hf_real_t winv[HF_MAX_THRUSTERS];   ///< normalised W^-1 per thruster, (max_fwd/f_ref)^2
-    hf_mat3_t minv;                     ///< (T W^-1 T^T)^-1 (or ^+), normalised
-    hf_mat3_t mfull;                    ///< normalised T W^-1 T^T over the ready columns
-    hf_real_t pinv[HF_MAX_GEN][HF_DOF]; ///< normalised W^-1 T^T (T W^-1 T^T)^-1 (or ^+)
+    uint32_t rank;                       ///< numerical rank of T over the ready columns
+    hf_real_t winv[HF_MAX_THRUSTERS];    ///< normalised W^-1 per thruster, (max_fwd/f_ref)^2
+    hf_mat3_t minv;                      ///< (T W^-1 T^T)^-1 (or ^+), normalised
+    hf_mat3_t mfull;                     ///< normalised T W^-1 T^T over the ready columns
+    hf_real_t pinv[HF_MAX_GEN][HF_DOF];  ///< normalised W^-1 T^T (T W^-1 T^T)^-1 (or ^+)
+    hf_real_t hi_n[HF_MAX_THRUSTERS];    ///< max_fwd / f_ref
+    hf_real_t lo_n[HF_MAX_THRUSTERS];    ///< max_rev / f_ref
+    hf_real_t wc[HF_MAX_GEN];            ///< cost weight of each column, 1 / winv of its owner
+    hf_real_t wi[HF_MAX_THRUSTERS];      ///< 1 / winv per thruster
+    hf_real_t mthr[HF_MAX_THRUSTERS][6]; ///< thruster's part of T W^-1 T^T (00 01 02 11 12 22)
 
     /* Workspace of one pass. */
     uint8_t mode[HF_MAX_THRUSTERS];
@@ -138,6 +160,9 @@ typedef struct {
     hf_real_t best_f[HF_MAX_GEN]; ///< best feasible pass so far (SI)
     hf_real_t pass_f[HF_MAX_GEN]; ///< result of the current pass (SI)
     hf_real_t dual_tau[HF_DOF];   ///< demand of the dual Newton fallback (normalised)
+    hf_real_t y_as[HF_DOF];       ///< multiplier of the last active-set solve (warm start)
+    hf_real_t fv[HF_MAX_GEN];     ///< normalised closed-form / fast-path thrusts
+    hf_real_t save_f[HF_MAX_GEN]; ///< active-set result while the exact solver runs (SI)
 
     hf_minpower_counters_t err;
 } hf_minpower_t;
