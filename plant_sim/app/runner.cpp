@@ -724,6 +724,12 @@ class RunnerImpl
         if (!opt_.open_loop && !got_any_) {
             st_.missed++;
             no_command_ = true;
+            if (st_.missed == 1) {
+                std::fprintf(stderr,
+                             "hf-plant: real time: no %s during the %.3f s after measurement seq "
+                             "%lld; holding the last command (further misses are counted)\n",
+                             kChanCmd, period_, static_cast<long long>(seq_));
+            }
         }
     }
 

@@ -208,6 +208,8 @@ def case_realtime_closed_loop(plant, ck, argv):
     # real time uses the newest command whatever its seq: the late reply to seq 5 is used too;
     # the period after measurement 5 had no new command (missed)
     ck(got == ("10", "1", "1"), f"used 10, missed 1, late 1: got {got}")
+    ck("real time: no HF_CMD during the 0.500 s after measurement seq 5" in p.stderr,
+       "the missed period is reported")
     ck(rep.get("sim_time_ok") == "1", "sim_time_us = seq * 0.5 s")
     ck(rep.get("feedback_failed_thr1") == "1", "LCM fault applied in real time")
     ck(len(rows) == 11, "11 CSV rows")
