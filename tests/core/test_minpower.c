@@ -619,6 +619,126 @@ static void test_minpower__nan_demand_gives_zero_thrust_and_flag(void **state)
     }
 }
 
+/* Saturated demands (closed form beyond a thrust limit, feasible): the step reaches the
+ * independent SLSQP optimum (discs, rudder cone, bounds) to 1e-6 relative cost in double (the
+ * active-set heuristic alone was up to 6e-4 above it: an azimuth clamped at a fixed direction
+ * instead of sliding along its circle), meets tau, keeps every limit and flags SATURATED. The
+ * general path (active set + exact polish) reaches the same optimum. */
+static void test_minpower__saturated_demands_reach_the_slsqp_optimum(void **state)
+{
+    (void)state;
+    hf_vessel_t v;
+    static hf_minpower_t mp;
+    static hf_minpower_t gen;
+    hf_minpower_output_t out;
+    hf_minpower_output_t og;
+    tanker(&v);
+    hf_minpower_config_t cfg;
+    hf_minpower_config_default(&cfg);
+    assert_int_equal(hf_minpower_init(&mp, &v, &cfg), HF_OK);
+    cfg.general_only = true;
+    assert_int_equal(hf_minpower_init(&gen, &v, &cfg), HF_OK);
+    const double tol = HF_REAL_IS_FLOAT ? 1e-4 : 1e-6;
+    double worst = 0.0;
+    double worst_gen = 0.0;
+    for (uint32_t k = 0; k < MPREF_NSAT; ++k) {
+        hf_real_t tau[3];
+        set_tau(tau, mpref_sat_tau[k]);
+        hf_minpower_step(&mp, tau, 0x3FU, &out);
+        hf_minpower_step(&gen, tau, 0x3FU, &og);
+        char why[96] = "";
+        assert_true(limits_ok(&v, &mp.T, out.f, 0x3FU, why, sizeof why));
+        assert_true(limits_ok(&v, &gen.T, og.f, 0x3FU, why, sizeof why));
+        assert_true(residual(&mp, out.f, tau) < TOL_TAU);
+        assert_true(residual(&gen, og.f, tau) < TOL_TAU);
+        assert_true((out.flags & HF_MP_FLAG_SATURATED) != 0U);
+        assert_true((out.flags & HF_MP_FLAG_INFEASIBLE) == 0U);
+        assert_true((og.flags & HF_MP_FLAG_SATURATED) != 0U);
+        const double ref = mpref_sat_opt_cost[k];
+        /* cost recomputed here from f, not taken from out.cost */
+        double c = 0.0;
+        double cg = 0.0;
+        for (uint32_t j = 0; j < mp.T.m; ++j) {
+            const double q = (double)out.f[j] / (double)v.thr[mp.T.col_thr[j]].max_fwd_N;
+            const double qg = (double)og.f[j] / (double)v.thr[mp.T.col_thr[j]].max_fwd_N;
+            c += q * q;
+            cg += qg * qg;
+        }
+        assert_true(fabs(c - (double)out.cost) <= 1e-5 * c);
+        worst = fmax(worst, fabs(c - ref) / ref);
+        worst_gen = fmax(worst_gen, fabs(cg - ref) / ref);
+    }
+    printf("  %d saturated demands: max |cost - SLSQP| / SLSQP = %.2e (general path %.2e)\n",
+           MPREF_NSAT, worst, worst_gen);
+    assert_true(worst <= tol);
+    assert_true(worst_gen <= tol);
+}
+
+/* The fast paths (closed form with no active limit; rank-one rudder update) give the general
+ * active-set path's answer: the same f to 1e-12 of the rating (float: 1e-5), the same flags, on
+ * the unconstrained KKT demands and on the rudder-limited ones. */
+static void test_minpower__fast_path_equals_general_path(void **state)
+{
+    (void)state;
+    hf_vessel_t v;
+    static hf_minpower_t fast;
+    static hf_minpower_t gen;
+    hf_minpower_output_t of;
+    hf_minpower_output_t og;
+    tanker(&v);
+    hf_minpower_config_t cfg;
+    hf_minpower_config_default(&cfg);
+    assert_int_equal(hf_minpower_init(&fast, &v, &cfg), HF_OK);
+    cfg.general_only = true;
+    assert_int_equal(hf_minpower_init(&gen, &v, &cfg), HF_OK);
+    const double tol = HF_REAL_IS_FLOAT ? 1e-5 : 1e-12;
+    double worst_free = 0.0;
+    double worst_rud = 0.0;
+    uint32_t n_free = 0;
+    uint32_t n_rud = 0;
+    for (uint32_t set = 0; set < 3; ++set) {
+        const uint32_t n = set == 2 ? MPREF_NRUD : MPREF_NKKT;
+        for (uint32_t k = 0; k < n; ++k) {
+            hf_real_t tau[3];
+            if (set == 2) {
+                set_tau(tau, mpref_rud_tau[k]);
+            } else {
+                if (!(set == 0 ? mpref_tk_inside[k] : mpref_sm_inside[k])) {
+                    continue;
+                }
+                set_tau(tau, set == 0 ? mpref_tk_tau[k] : mpref_sm_tau[k]);
+            }
+            hf_minpower_step(&fast, tau, 0x3FU, &of);
+            hf_minpower_step(&gen, tau, 0x3FU, &og);
+            assert_int_equal(of.flags, og.flags);
+            assert_int_equal(of.m, og.m);
+            double e = 0.0;
+            for (uint32_t j = 0; j < of.m; ++j) {
+                e = fmax(e, fabs((double)of.f[j] - (double)og.f[j]) / 1.5e6);
+            }
+            for (uint32_t r = 0; r < 3; ++r) {
+                e = fmax(e, fabs((double)of.tau_achieved[r] - (double)og.tau_achieved[r]) /
+                                TAU_SCALE[r]);
+            }
+            e = fmax(e, fabs((double)of.cost - (double)og.cost) / fmax((double)og.cost, 1e-3));
+            if (set == 2) {
+                assert_true((of.flags & HF_MP_FLAG_RUDDER_LIMIT) != 0U);
+                worst_rud = fmax(worst_rud, e);
+                ++n_rud;
+            } else {
+                assert_int_equal(of.flags, 0);
+                worst_free = fmax(worst_free, e);
+                ++n_free;
+            }
+        }
+    }
+    printf("  fast vs general path: %u free demands max diff %.1e, %u rudder-limited %.1e\n",
+           n_free, worst_free, n_rud, worst_rud);
+    assert_true(n_free >= 20 && n_rud == MPREF_NRUD);
+    assert_true(worst_free <= tol);
+    assert_true(worst_rud <= tol);
+}
+
 /* An absurd demand (1e12 N, far beyond any capacity) must give the same saturated answer as a
  * merely too-large one: the yielding axis is searched relative to the capacity, not to the
  * demand (a bisection on [0, 1e12] at 2^-12 resolution would otherwise return zero thrust). */
@@ -714,6 +834,8 @@ int main(void)
         cmocka_unit_test(test_minpower__factors_rebuilt_only_when_mask_or_limits_change),
         cmocka_unit_test(test_minpower__nan_demand_gives_zero_thrust_and_flag),
         cmocka_unit_test(test_minpower__absurd_demand_gives_capacity_not_zero),
+        cmocka_unit_test(test_minpower__saturated_demands_reach_the_slsqp_optimum),
+        cmocka_unit_test(test_minpower__fast_path_equals_general_path),
         cmocka_unit_test(test_minpower__underactuated_tunnels_only_keep_yaw_and_sway),
         cmocka_unit_test(test_minpower__init_rejects_bad_configuration),
     };
