@@ -54,12 +54,14 @@ add_custom_target(hf_lcm_gen ALL DEPENDS ${c_src} ${c_hdr} ${cpp_hdr} ${py_src})
 # never allocate (fixed-size arrays only, checked by tests/plant_app/test_lcm_types).
 add_library(hf_lcm_c STATIC ${c_src} ${c_hdr})
 target_include_directories(hf_lcm_c SYSTEM PUBLIC ${gen}/c)
+target_include_directories(hf_lcm_c PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}) # hf_lcm_channels.h
 target_link_libraries(hf_lcm_c PUBLIC lcm)
 set_target_properties(hf_lcm_c PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # C++: header-only.
 add_library(hf_lcm_cpp INTERFACE)
 target_include_directories(hf_lcm_cpp SYSTEM INTERFACE ${gen}/cpp)
+target_include_directories(hf_lcm_cpp INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hf_lcm_cpp INTERFACE lcm)
 add_dependencies(hf_lcm_cpp hf_lcm_gen)
 

@@ -6,11 +6,13 @@
 
 #include <string>
 
+#include "hf_lcm_channels.h"
+
 namespace hfapp
 {
 
 /// Default LCM URL: UDP multicast with ttl=0, so nothing leaves this machine.
-constexpr const char *kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";
+constexpr const char *kDefaultLcmUrl = HF_LCM_DEFAULT_URL;
 
 /// Parsed options. NaN-free: numeric options are validated (finite, > 0).
 struct Options {

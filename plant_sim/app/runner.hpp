@@ -4,6 +4,7 @@
 #pragma once
 
 #include "cli.hpp"
+#include "hf_lcm_channels.h"
 #include "scenario.hpp"
 
 #include <cstdint>
@@ -13,15 +14,15 @@
 namespace hfapp
 {
 
-/// LCM channels of holdfast (docs/lcm.md).
-constexpr const char *kChanMeas = "HF_MEAS";           ///< measurement_t, plant -> controller
-constexpr const char *kChanCmd = "HF_CMD";             ///< thruster_command_t, controller -> plant
-constexpr const char *kChanFeedback = "HF_THR_FB";     ///< thruster_feedback_t, plant -> all
-constexpr const char *kChanStatus = "HF_STATUS";       ///< controller_status_t, controller -> all
-constexpr const char *kChanSetpoint = "HF_SETPOINT";   ///< setpoint_t, mission -> controller
-constexpr const char *kChanWaypoints = "HF_WAYPOINTS"; ///< waypoints_t, mission -> controller
-constexpr const char *kChanFault = "HF_FAULT";         ///< fault_injection_t, tools -> plant
-constexpr const char *kChanTruth = "HF_TRUTH";         ///< ground_truth_t, plant -> analysis
+/// LCM channels of holdfast (docs/lcm.md; defined once in lcm_types/hf_lcm_channels.h).
+constexpr const char *kChanMeas = HF_LCM_CHAN_MEAS;
+constexpr const char *kChanCmd = HF_LCM_CHAN_CMD;
+constexpr const char *kChanFeedback = HF_LCM_CHAN_FEEDBACK;
+constexpr const char *kChanStatus = HF_LCM_CHAN_STATUS;
+constexpr const char *kChanSetpoint = HF_LCM_CHAN_SETPOINT;
+constexpr const char *kChanWaypoints = HF_LCM_CHAN_WAYPOINTS;
+constexpr const char *kChanFault = HF_LCM_CHAN_FAULT;
+constexpr const char *kChanTruth = HF_LCM_CHAN_TRUTH;
 
 /// Lockstep gives up after this many consecutive measurements without a reply (exit code 3).
 constexpr int kMaxConsecutiveMissed = 10;

@@ -8,6 +8,7 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "hf_lcm_channels.h" /* compiled as C99 with the warning set */
 #include "hf_types.h"
 
 #include "holdfast_controller_status_t.h"
