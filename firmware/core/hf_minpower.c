@@ -58,6 +58,7 @@ void hf_minpower_config_default(hf_minpower_config_t *cfg)
     cfg->priority[0] = 2U; /* yaw kept first */
     cfg->priority[1] = 1U; /* then sway */
     cfg->priority[2] = 0U; /* surge yields first */
+    cfg->general_only = false;
 }
 
 static bool limits_ok(hf_real_t max_fwd, hf_real_t max_rev)

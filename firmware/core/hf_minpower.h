@@ -167,7 +167,7 @@ typedef struct {
     hf_minpower_counters_t err;
 } hf_minpower_t;
 
-/// Defaults: HF_MP_RUDDER_FREE, priority {2, 1, 0} (yaw, sway, surge).
+/// Defaults: HF_MP_RUDDER_FREE, priority {2, 1, 0} (yaw, sway, surge), general_only false.
 void hf_minpower_config_default(hf_minpower_config_t *cfg);
 
 /// Build the allocator for a vessel. cfg NULL means defaults. All thrusters start ready.
