@@ -674,6 +674,20 @@ static void test_minpower__saturated_demands_reach_the_slsqp_optimum(void **stat
     assert_true(worst_gen <= tol);
 }
 
+/* max_j |a_j - b_j| (a plain loop: aarch64 gcc 12 -O3 vectorising an fmax reduction over
+ * float inputs in the caller hit an internal compiler error). */
+static double max_abs_diff(const hf_real_t *a, const hf_real_t *b, uint32_t m)
+{
+    double e = 0.0;
+    for (uint32_t j = 0; j < m; ++j) {
+        const double d = fabs((double)a[j] - (double)b[j]);
+        if (d > e) {
+            e = d;
+        }
+    }
+    return e;
+}
+
 /* The fast paths (closed form with no active limit; rank-one rudder update) give the general
  * active-set path's answer: the same f to 1e-12 of the rating (float: 1e-5), the same flags, on
  * the unconstrained KKT demands and on the rudder-limited ones. */
@@ -712,10 +726,7 @@ static void test_minpower__fast_path_equals_general_path(void **state)
             hf_minpower_step(&gen, tau, 0x3FU, &og);
             assert_int_equal(of.flags, og.flags);
             assert_int_equal(of.m, og.m);
-            double e = 0.0;
-            for (uint32_t j = 0; j < of.m; ++j) {
-                e = fmax(e, fabs((double)of.f[j] - (double)og.f[j]) / 1.5e6);
-            }
+            double e = max_abs_diff(of.f, og.f, of.m) / 1.5e6;
             for (uint32_t r = 0; r < 3; ++r) {
                 e = fmax(e, fabs((double)of.tau_achieved[r] - (double)og.tau_achieved[r]) /
                                 TAU_SCALE[r]);
