@@ -244,10 +244,21 @@ static void refactor(hf_minpower_t *self, hf_mask_t ready)
             self->mthr[i][k] = HF_R(0.0);
         }
     }
+    self->n_act = 0;
+    self->n_cols_thr = 0;
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (self->T.thr_ncol[i] != 0U) {
+            self->n_cols_thr++;
+            if (((self->ready >> i) & 1U) != 0U) {
+                self->act[self->n_act++] = (uint8_t)i;
+            }
+        }
+    }
     for (uint32_t j = 0; j < self->T.m; ++j) {
         const uint32_t i = self->T.col_thr[j];
         const hf_real_t *c = self->coln[j];
         const hf_real_t w = self->winv[i];
+        self->fv[j] = HF_R(0.0);
         self->wc[j] = self->wi[i];
         self->mthr[i][0] += w * c[0] * c[0];
         self->mthr[i][1] += w * c[0] * c[1];
@@ -1219,22 +1230,6 @@ static bool within(const hf_minpower_t *self, uint32_t i, const hf_real_t *v)
     return u >= HF_R(0.0) && w <= u * self->tmax[i] && w >= u * self->tmin[i];
 }
 
-/* Thrusters (other than skip) outside their limits in fv; *last = the last one found. */
-static uint32_t count_violations(const hf_minpower_t *self, uint32_t skip, uint32_t *last)
-{
-    uint32_t n = 0;
-    for (uint32_t i = 0; i < self->n_thr; ++i) {
-        if (i == skip || ((self->ready >> i) & 1U) == 0U || self->T.thr_ncol[i] == 0U) {
-            continue;
-        }
-        if (!within(self, i, &self->fv[self->T.thr_col[i]])) {
-            ++n;
-            *last = i;
-        }
-    }
-    return n;
-}
-
 /* Write the output from fv (normalised) with the given flags; cost = sum fv_j^2 / winv. */
 static void fast_output(hf_minpower_t *self, uint32_t flags, uint32_t iters,
                         hf_minpower_output_t *out)
@@ -1263,7 +1258,8 @@ static void fast_output(hf_minpower_t *self, uint32_t flags, uint32_t iters,
  * the other candidate (astern along -x only) and the cheaper one is kept, as in the general
  * path. Writes fv and returns the cost, or a negative value when M' is singular. */
 static hf_real_t ray_solve(hf_minpower_t *self, uint32_t i, const hf_real_t ray[2],
-                           const hf_real_t y0[HF_DOF], hf_real_t *val, hf_real_t *cross)
+                           const hf_real_t y0[HF_DOF], hf_real_t *val, hf_real_t *cross,
+                           uint32_t *nviol)
 {
     const uint32_t jm = self->T.thr_col[i];
     const hf_real_t *cx = self->coln[jm];
@@ -1275,30 +1271,45 @@ static hf_real_t ray_solve(hf_minpower_t *self, uint32_t i, const hf_real_t ray[
     hf_real_t u[HF_DOF];
     hf_mat3_vec(&self->minv, cb, u);
     const hf_real_t den = HF_R(1.0) - w * (cb[0] * u[0] + cb[1] * u[1] + cb[2] * u[2]);
+    *nviol = 0;
     if (!(den > MP_CHOL_TOL)) {
         return HF_R(-1.0);
     }
     const hf_real_t s = w * (cb[0] * y0[0] + cb[1] * y0[1] + cb[2] * y0[2]) / den;
     const hf_real_t y[HF_DOF] = {y0[0] + s * u[0], y0[1] + s * u[1], y0[2] + s * u[2]};
+    const hf_real_t y0n = y[0];
+    const hf_real_t y1n = y[1];
+    const hf_real_t y2n = y[2];
     hf_real_t cost = HF_R(0.0);
-    for (uint32_t j = 0; j < self->T.m; ++j) {
-        const uint32_t k = self->T.col_thr[j];
-        const hf_real_t *c = self->coln[j];
-        const hf_real_t v = ((self->ready >> k) & 1U) != 0U
-                                ? self->winv[k] * (c[0] * y[0] + c[1] * y[1] + c[2] * y[2])
-                                : HF_R(0.0);
-        self->fv[j] = v;
+    uint32_t nv = 0;
+    for (uint32_t k = 0; k < self->n_act; ++k) {
+        const uint32_t t = self->act[k];
+        const uint32_t j = self->T.thr_col[t];
+        const hf_real_t wt = self->winv[t];
+        const hf_real_t *c0 = self->coln[j];
+        const hf_real_t v0 = wt * (c0[0] * y0n + c0[1] * y1n + c0[2] * y2n);
+        self->fv[j] = v0;
+        if (self->T.thr_ncol[t] == 1U) {
+            cost += v0 * v0 * self->wi[t];
+            nv += !(v0 <= self->hi_n[t] && v0 >= -self->lo_n[t]);
+            continue;
+        }
+        const hf_real_t *c1 = self->coln[j + 1U];
+        const hf_real_t v1 = wt * (c1[0] * y0n + c1[1] * y1n + c1[2] * y2n);
+        self->fv[j + 1U] = v1;
+        if (t == i) {
+            /* Main propeller: thrust along the ray (v0, v1 are its wish). */
+            *val = v0 * ray[0] + v1 * ray[1];
+            *cross = -v0 * ray[1] + v1 * ray[0];
+            self->fv[j] = *val * ray[0];
+            self->fv[j + 1U] = *val * ray[1];
+            cost += *val * *val * self->wi[t];
+            continue;
+        }
+        cost += (v0 * v0 + v1 * v1) * self->wi[t];
+        nv += !within(self, t, &self->fv[j]);
     }
-    /* Main propeller: thrust along the ray (the two components above are its wish). */
-    const hf_real_t wx = self->fv[jm];
-    const hf_real_t wy = self->fv[jm + 1U];
-    *val = wx * ray[0] + wy * ray[1];
-    *cross = -wx * ray[1] + wy * ray[0];
-    self->fv[jm] = *val * ray[0];
-    self->fv[jm + 1U] = *val * ray[1];
-    for (uint32_t j = 0; j < self->T.m; ++j) {
-        cost += self->fv[j] * self->fv[j] * self->wc[j];
-    }
+    *nviol = nv;
     return cost;
 }
 
@@ -1306,8 +1317,12 @@ static bool fast_rudder(hf_minpower_t *self, const hf_real_t tau[HF_DOF],
                         const hf_real_t tn[HF_DOF], uint32_t i, hf_minpower_output_t *out)
 {
     const uint32_t jm = self->T.thr_col[i];
-    const hf_real_t u = self->fv[jm] * self->cdir[i] + self->fv[jm + 1U] * self->sdir[i];
-    const hf_real_t w = -self->fv[jm] * self->sdir[i] + self->fv[jm + 1U] * self->cdir[i];
+    const hf_real_t *px = self->pinv[jm];
+    const hf_real_t *py = self->pinv[jm + 1U];
+    const hf_real_t fx = px[0] * tn[0] + px[1] * tn[1] + px[2] * tn[2];
+    const hf_real_t fy = py[0] * tn[0] + py[1] * tn[1] + py[2] * tn[2];
+    const hf_real_t u = fx * self->cdir[i] + fy * self->sdir[i];
+    const hf_real_t w = -fx * self->sdir[i] + fy * self->cdir[i];
     if (u * u + w * w <= MP_TINY * MP_TINY ||
         (u >= HF_R(0.0) && w <= u * self->tmax[i] && w >= u * self->tmin[i])) {
         return false; /* tiny, or only the magnitude is over: not a rudder case */
@@ -1319,13 +1334,15 @@ static bool fast_rudder(hf_minpower_t *self, const hf_real_t tau[HF_DOF],
     hf_real_t val;
     hf_real_t cross;
     bool astern = false;
-    hf_real_t cost = ray_solve(self, i, self->blim[i][side], y0, &val, &cross);
+    uint32_t nv = 0;
+    hf_real_t cost = ray_solve(self, i, self->blim[i][side], y0, &val, &cross, &nv);
     if (u < HF_R(0.0)) {
         /* Astern half-plane: also the shaft axis; keep the cheaper (ties go astern). */
         const hf_real_t shaft[2] = {self->cdir[i], self->sdir[i]};
         hf_real_t val_a;
         hf_real_t cross_a;
-        const hf_real_t cost_a = ray_solve(self, i, shaft, y0, &val_a, &cross_a);
+        uint32_t nv_a = 0;
+        const hf_real_t cost_a = ray_solve(self, i, shaft, y0, &val_a, &cross_a, &nv_a);
         if (cost_a < HF_R(0.0)) {
             return false;
         }
@@ -1333,15 +1350,15 @@ static bool fast_rudder(hf_minpower_t *self, const hf_real_t tau[HF_DOF],
             astern = true;
             cost = cost_a;
             val = val_a;
+            nv = nv_a;
         } else {
-            cost = ray_solve(self, i, self->blim[i][side], y0, &val, &cross);
+            cost = ray_solve(self, i, self->blim[i][side], y0, &val, &cross, &nv);
         }
     }
     if (cost < HF_R(0.0)) {
         return false;
     }
-    uint32_t last = 0;
-    if (count_violations(self, i, &last) != 0U) {
+    if (nv != 0U) {
         return false;
     }
     if (astern) {
@@ -1372,14 +1389,57 @@ static bool fast_rudder(hf_minpower_t *self, const hf_real_t tau[HF_DOF],
 static bool fast_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], const hf_real_t tn[HF_DOF],
                       hf_minpower_output_t *out)
 {
-    for (uint32_t j = 0; j < self->T.m; ++j) {
-        self->fv[j] =
-            self->pinv[j][0] * tn[0] + self->pinv[j][1] * tn[1] + self->pinv[j][2] * tn[2];
-    }
+    /* One loop over the ready thrusters (list built by refactor): their columns of the
+     * closed form, the limit check and the cost. Failed columns stay zero in fv. */
+    const hf_real_t t0 = tn[0];
+    const hf_real_t t1 = tn[1];
+    const hf_real_t t2 = tn[2];
+    const hf_real_t fr = self->f_ref;
+    uint32_t nv = 0;
     uint32_t last = 0;
-    const uint32_t nv = count_violations(self, HF_MAX_THRUSTERS, &last);
+    hf_real_t cost = HF_R(0.0);
+    hf_real_t *restrict fo = out->f;
+    for (uint32_t k = 0; k < self->n_act; ++k) {
+        const uint32_t i = self->act[k];
+        const uint32_t j = self->T.thr_col[i];
+        const hf_real_t *p0 = self->pinv[j];
+        const hf_real_t v0 = p0[0] * t0 + p0[1] * t1 + p0[2] * t2;
+        fo[j] = v0 * fr;
+        bool ok;
+        hf_real_t q;
+        if (self->T.thr_ncol[i] == 1U) {
+            ok = v0 <= self->hi_n[i] && v0 >= -self->lo_n[i];
+            q = v0 * v0;
+        } else {
+            const hf_real_t *p1 = self->pinv[j + 1U];
+            const hf_real_t v1 = p1[0] * t0 + p1[1] * t1 + p1[2] * t2;
+            fo[j + 1U] = v1 * fr;
+            q = v0 * v0 + v1 * v1;
+            ok = q <= self->winv[i];
+            if (self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER) {
+                const hf_real_t u = v0 * self->cdir[i] + v1 * self->sdir[i];
+                const hf_real_t w = -v0 * self->sdir[i] + v1 * self->cdir[i];
+                ok = ok && u >= HF_R(0.0) && w <= u * self->tmax[i] && w >= u * self->tmin[i];
+            }
+        }
+        cost += q * self->wi[i];
+        if (!ok) {
+            ++nv;
+            last = i;
+        }
+    }
     if (nv == 0U) {
-        fast_output(self, 0U, 1U, out);
+        if (self->n_act != self->n_cols_thr) { /* failed thrusters: their columns are zero */
+            for (uint32_t j = 0; j < self->T.m; ++j) {
+                if (((self->ready >> self->T.col_thr[j]) & 1U) == 0U) {
+                    fo[j] = HF_R(0.0);
+                }
+            }
+        }
+        out->cost = cost;
+        out->flags = 0U;
+        out->iterations = 1U;
+        out->passes = 1U;
         out->tau_achieved[0] = tau[0];
         out->tau_achieved[1] = tau[1];
         out->tau_achieved[2] = tau[2];
@@ -1401,8 +1461,12 @@ static bool fast_exact(hf_minpower_t *self, const hf_real_t tn[HF_DOF], hf_minpo
     for (uint32_t i = 0; i < self->n_thr; ++i) {
         if (self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER && ((self->ready >> i) & 1U) != 0U) {
             const uint32_t j = self->T.thr_col[i];
-            if (self->fv[j] * self->cdir[i] + self->fv[j + 1U] * self->sdir[i] < HF_R(0.0)) {
-                return false;
+            const hf_real_t *px = self->pinv[j];
+            const hf_real_t *py = self->pinv[j + 1U];
+            const hf_real_t fx = px[0] * tn[0] + px[1] * tn[1] + px[2] * tn[2];
+            const hf_real_t fy = py[0] * tn[0] + py[1] * tn[1] + py[2] * tn[2];
+            if (fx * self->cdir[i] + fy * self->sdir[i] < HF_R(0.0)) {
+                return false; /* astern wanted: the general path compares both half-planes */
             }
         }
     }

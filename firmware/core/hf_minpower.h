@@ -149,6 +149,9 @@ typedef struct {
     hf_real_t lo_n[HF_MAX_THRUSTERS];    ///< max_rev / f_ref
     hf_real_t wc[HF_MAX_GEN];            ///< cost weight of each column, 1 / winv of its owner
     hf_real_t wi[HF_MAX_THRUSTERS];      ///< 1 / winv per thruster
+    uint32_t n_act;                      ///< ready thrusters with columns
+    uint32_t n_cols_thr;                 ///< thrusters with columns (ready or not)
+    uint8_t act[HF_MAX_THRUSTERS];       ///< their indices
     hf_real_t mthr[HF_MAX_THRUSTERS][6]; ///< thruster's part of T W^-1 T^T (00 01 02 11 12 22)
 
     /* Workspace of one pass. */
