@@ -14,7 +14,7 @@ function(hf_add_core name real_is_float)
   # Freestanding discipline: no errno from libm, no builtin printf/malloc assumptions.
   target_compile_options(${name} PRIVATE -fno-math-errno -ffunction-sections -fdata-sections)
   if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
-    target_compile_options(${name} PRIVATE -fstack-usage)
+    target_compile_options(${name} PRIVATE -fstack-usage -fcallgraph-info=su)
   endif()
   hf_target_warnings(${name})
   target_link_libraries(${name} PUBLIC m)
