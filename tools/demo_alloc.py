@@ -30,8 +30,8 @@ CASES = {
     ],
     "rov_ukwial": [
         ("all thrusters", []),
-        ("thruster 1 failed", ["--failed", "1"]),
-        ("thruster 3 failed", ["--failed", "3"]),
+        ("thruster 3 failed (the seed's case)", ["--failed", "3"]),
+        ("thruster 2 failed", ["--failed", "2"]),
     ],
 }
 
@@ -80,12 +80,12 @@ def main():
         ax = fig.add_subplot(projection="polar")
         ax.set_theta_zero_location("N")   # bow up
         ax.set_theta_direction(-1)        # clockwise: starboard to the right
-        for label, extra in cases:
+        for (label, extra), style in zip(cases, ("-", "--", ":")):
             print(f"[demo] capability {name}: {label}", flush=True)
             with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
                 caps = list(pool.map(lambda th: capability(args.hf_core, vessel, extra, th, total), thetas))
             kn = [c / 1e3 for c in caps]
-            ax.plot(thetas + thetas[:1], kn + kn[:1], label=label)
+            ax.plot(thetas + thetas[:1], kn + kn[:1], ls=style, lw=1.6, label=label)
             rows.append((name, label, caps[0], caps[len(caps) // 4], min(caps)))
         ax.set_title(f"{name}: largest force with zero yaw moment [kN]\n(bow up, starboard right)")
         ax.legend(loc="lower center", bbox_to_anchor=(0.5, -0.25), fontsize=8)
