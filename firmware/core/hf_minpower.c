@@ -819,6 +819,23 @@ static void sym_add(hf_real_t s[6], const hf_real_t a[HF_DOF], const hf_real_t b
  * T W^-1 T^T, precomputed in mthr) to the Hessian, w_i T_i T_i^T y to T f and -1/2 y^T w_i T_i
  * T_i^T y to g; so only the thrusters at a limit are accumulated one by one (the rest is
  * mfull minus their parts). */
+/* Modes of the dual solution (they depend only on the half-plane, not on y). */
+static void dual_modes(hf_minpower_t *self, bool astern)
+{
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (((self->ready >> i) & 1U) == 0U || self->T.thr_ncol[i] == 0U) {
+            self->mode[i] = MODE_OFF;
+        } else if (self->T.thr_ncol[i] == 1U) {
+            self->mode[i] = MODE_AXIAL;
+        } else if (astern && self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER) {
+            self->mode[i] = MODE_ASTERN;
+            self->ang[i] = self->dir[i];
+        } else {
+            self->mode[i] = MODE_AZ;
+        }
+    }
+}
+
 static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool astern, mp_dual_t *e)
 {
     hf_real_t mact[6] = {HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0)};
@@ -829,11 +846,11 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
     hf_real_t g = HF_R(0.0);
     uint32_t nsat = 0;
     uint32_t nray = 0;
-    for (uint32_t i = 0; i < self->n_thr; ++i) {
-        if (((self->ready >> i) & 1U) == 0U || self->T.thr_ncol[i] == 0U) {
-            self->mode[i] = MODE_OFF;
-            continue;
-        }
+    const hf_real_t y0 = y[0]; /* locals: the stores into val must not force reloads */
+    const hf_real_t y1 = y[1];
+    const hf_real_t y2 = y[2];
+    for (uint32_t k = 0; k < self->n_act; ++k) {
+        const uint32_t i = self->act[k];
         const hf_real_t w = self->winv[i];
         const hf_real_t hi = self->hi_n[i];
         const bool main = self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER;
@@ -841,16 +858,9 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
         const hf_real_t *mi = self->mthr[i];
         if (self->T.thr_ncol[i] == 1U || (main && astern)) {
             const hf_real_t *c;
-            if (main) {
-                c = self->cast[i];
-                self->mode[i] = MODE_ASTERN;
-                self->ang[i] = self->dir[i];
-            } else {
-                c = self->coln[j];
-                self->mode[i] = MODE_AXIAL;
-            }
+            c = main ? self->cast[i] : self->coln[j];
             const hf_real_t lo = -self->lo_n[i];
-            const hf_real_t v = c[0] * y[0] + c[1] * y[1] + c[2] * y[2];
+            const hf_real_t v = c[0] * y0 + c[1] * y1 + c[2] * y2;
             const hf_real_t wish = w * v;
             const bool free = wish > lo && wish < hi;
             if (free && !main) {
@@ -860,8 +870,8 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
             const hf_real_t f = free ? wish : hf_clamp(wish, lo, hi);
             nsat += !free && wish != HF_R(0.0);
             self->val[i][0] = f;
-            for (uint32_t k = 0; k < 6U; ++k) {
-                mact[k] += mi[k];
+            for (uint32_t q = 0; q < 6U; ++q) {
+                mact[q] += mi[q];
             }
             g += HF_R(0.5) * f * f * self->wi[i] - v * f;
             tf0 += c[0] * f;
@@ -876,8 +886,8 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
         }
         const hf_real_t *cx = self->coln[j];
         const hf_real_t *cy = self->coln[j + 1U];
-        const hf_real_t vx = cx[0] * y[0] + cx[1] * y[1] + cx[2] * y[2];
-        const hf_real_t vy = cy[0] * y[0] + cy[1] * y[1] + cy[2] * y[2];
+        const hf_real_t vx = cx[0] * y0 + cx[1] * y1 + cx[2] * y2;
+        const hf_real_t vy = cy[0] * y0 + cy[1] * y1 + cy[2] * y2;
         hf_real_t f0 = w * vx;
         hf_real_t f1 = w * vy;
         hf_real_t j00;
@@ -890,7 +900,6 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
             const hf_real_t p1 = -f0 * sd + f1 * cd;
             if (p0 > HF_R(0.0) && p1 <= p0 * self->tmax[i] && p1 >= p0 * self->tmin[i] &&
                 p0 * p0 + p1 * p1 <= w) {
-                self->mode[i] = MODE_AZ;
                 self->val[i][0] = f0;
                 self->val[i][1] = f1;
                 continue; /* inside cone and disc */
@@ -916,7 +925,6 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
         } else {
             const hf_real_t mag2 = f0 * f0 + f1 * f1;
             if (mag2 <= w) { /* |f| <= hi, hi^2 = w */
-                self->mode[i] = MODE_AZ;
                 self->val[i][0] = f0;
                 self->val[i][1] = f1;
                 continue;
@@ -932,11 +940,10 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
             f1 *= sc;
             nsat += 1U;
         }
-        self->mode[i] = MODE_AZ;
         self->val[i][0] = f0;
         self->val[i][1] = f1;
-        for (uint32_t k = 0; k < 6U; ++k) {
-            mact[k] += mi[k];
+        for (uint32_t q = 0; q < 6U; ++q) {
+            mact[q] += mi[q];
         }
         g += HF_R(0.5) * (f0 * f0 + f1 * f1) * self->wi[i] - vx * f0 - vy * f1;
         tf0 += cx[0] * f0 + cy[0] * f1;
@@ -957,9 +964,9 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
     const hf_real_t m11 = mf->m[1][1] - mact[3];
     const hf_real_t m12 = mf->m[1][2] - mact[4];
     const hf_real_t m22 = mf->m[2][2] - mact[5];
-    const hf_real_t my0 = m00 * y[0] + m01 * y[1] + m02 * y[2];
-    const hf_real_t my1 = m01 * y[0] + m11 * y[1] + m12 * y[2];
-    const hf_real_t my2 = m02 * y[0] + m12 * y[1] + m22 * y[2];
+    const hf_real_t my0 = m00 * y0 + m01 * y1 + m02 * y2;
+    const hf_real_t my1 = m01 * y0 + m11 * y1 + m12 * y2;
+    const hf_real_t my2 = m02 * y0 + m12 * y1 + m22 * y2;
     e->tf[0] = tf0 + my0;
     e->tf[1] = tf1 + my1;
     e->tf[2] = tf2 + my2;
@@ -969,8 +976,8 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
     e->h.m[1][1] = m11 + hact[3];
     e->h.m[1][2] = e->h.m[2][1] = m12 + hact[4];
     e->h.m[2][2] = m22 + hact[5];
-    e->g = g - HF_R(0.5) * (y[0] * my0 + y[1] * my1 + y[2] * my2) + y[0] * self->dual_tau[0] +
-           y[1] * self->dual_tau[1] + y[2] * self->dual_tau[2];
+    e->g = g - HF_R(0.5) * (y0 * my0 + y1 * my1 + y2 * my2) + y0 * self->dual_tau[0] +
+           y1 * self->dual_tau[1] + y2 * self->dual_tau[2];
     e->nsat = nsat;
     e->nray = nray;
 }
@@ -1022,22 +1029,24 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
                         const hf_real_t y_start[HF_DOF], uint32_t *flags, uint32_t *iters)
 {
     hf_real_t y[HF_DOF] = {y_start[0], y_start[1], y_start[2]};
-    mp_dual_t cur;
-    mp_dual_t trial;
+    mp_dual_t buf[2];
+    mp_dual_t *cur = &buf[0];
+    mp_dual_t *trial = &buf[1];
+    dual_modes(self, astern);
     self->dual_tau[0] = tau_n[0];
     self->dual_tau[1] = tau_n[1];
     self->dual_tau[2] = tau_n[2];
     const hf_real_t tn_norm = hf_max(HF_R(1.0), inf_norm3(tau_n));
     const hf_real_t tol = HF_R(0.25) * MP_FEAS_TOL * tn_norm;
     hf_real_t r_prev = HF_R(0.0);
-    dual_eval(self, y, astern, &cur);
+    dual_eval(self, y, astern, cur);
     for (uint32_t it = 0; it < HF_MP_NEWTON_ITER; ++it) {
         ++*iters;
-        const hf_real_t r[HF_DOF] = {tau_n[0] - cur.tf[0], tau_n[1] - cur.tf[1],
-                                     tau_n[2] - cur.tf[2]};
+        const hf_real_t r[HF_DOF] = {tau_n[0] - cur->tf[0], tau_n[1] - cur->tf[1],
+                                     tau_n[2] - cur->tf[2]};
         if (inf_norm3(r) <= tol) {
-            *flags |= (cur.nsat > 0U ? HF_MP_FLAG_SATURATED : 0U) |
-                      (cur.nray > 0U ? HF_MP_FLAG_RUDDER_LIMIT : 0U);
+            *flags |= (cur->nsat > 0U ? HF_MP_FLAG_SATURATED : 0U) |
+                      (cur->nray > 0U ? HF_MP_FLAG_RUDDER_LIMIT : 0U);
             return true;
         }
         /* Separation certificate: y^T tau > max over the feasible set of y^T T f proves tau
@@ -1054,15 +1063,15 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
         }
         r_prev = rn;
         /* Levenberg term keeps the step defined when every thruster is at a limit. */
-        hf_mat3_t h = cur.h;
-        const hf_real_t tr = h.m[0][0] + h.m[1][1] + h.m[2][2];
+        hf_mat3_t *h = &cur->h; /* not needed after this step: modified in place */
+        const hf_real_t tr = h->m[0][0] + h->m[1][1] + h->m[2][2];
         const hf_real_t mu = MP_NEWTON_MU * (tr > HF_R(0.0) ? tr : HF_R(1.0));
         for (uint32_t k = 0; k < HF_DOF; ++k) {
-            h.m[k][k] += mu;
+            h->m[k][k] += mu;
         }
         hf_mat3_t l;
         hf_real_t d[HF_DOF];
-        if (hf_chol3_factor(&h, HF_R(0.0), &l) != HF_OK) {
+        if (hf_chol3_factor(h, HF_R(0.0), &l) != HF_OK) {
             return false;
         }
         hf_chol3_solve(&l, r, d);
@@ -1071,17 +1080,19 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
         bool accepted = false;
         for (uint32_t ls = 0; ls < MP_NEWTON_LS; ++ls) {
             const hf_real_t yt[HF_DOF] = {y[0] + t * d[0], y[1] + t * d[1], y[2] + t * d[2]};
-            dual_eval(self, yt, astern, &trial);
+            dual_eval(self, yt, astern, trial);
             /* Armijo on the dual value; near the optimum the increase (~ |r|^2) is below the
              * rounding of g, so a step that halves the residual is accepted as well. */
-            const hf_real_t rt[HF_DOF] = {tau_n[0] - trial.tf[0], tau_n[1] - trial.tf[1],
-                                          tau_n[2] - trial.tf[2]};
-            if (trial.g >= cur.g + HF_R(1e-4) * t * slope ||
+            const hf_real_t rt[HF_DOF] = {tau_n[0] - trial->tf[0], tau_n[1] - trial->tf[1],
+                                          tau_n[2] - trial->tf[2]};
+            if (trial->g >= cur->g + HF_R(1e-4) * t * slope ||
                 inf_norm3(rt) <= HF_R(0.5) * inf_norm3(r)) {
                 y[0] = yt[0];
                 y[1] = yt[1];
                 y[2] = yt[2];
+                mp_dual_t *tmp = cur;
                 cur = trial;
+                trial = tmp;
                 accepted = true;
                 break;
             }
@@ -1474,14 +1485,54 @@ static bool fast_exact(hf_minpower_t *self, const hf_real_t tn[HF_DOF], hf_minpo
     hf_mat3_vec(&self->minv, tn, y0);
     uint32_t flags = 0;
     uint32_t iters = 0;
-    if (!dual_newton(self, tn, false, y0, &flags, &iters) || !compose_and_check(self, tn)) {
+    if (!dual_newton(self, tn, false, y0, &flags, &iters)) {
         return false;
     }
-    copy_f(out->f, self->pass_f, self->T.m);
+    /* val holds the projections onto each thruster's set (forward half-plane), so T f = tau
+     * within the Newton tolerance and every limit holds up to rounding; the guard below
+     * removes that rounding (no sqrt or atan2 unless a value is over). */
+    const hf_real_t fr = self->f_ref;
+    hf_real_t cost = HF_R(0.0);
+    if (self->n_act != self->n_cols_thr) {
+        for (uint32_t j = 0; j < self->T.m; ++j) {
+            out->f[j] = HF_R(0.0);
+        }
+    }
+    for (uint32_t k = 0; k < self->n_act; ++k) {
+        const uint32_t i = self->act[k];
+        const uint32_t j = self->T.thr_col[i];
+        if (self->T.thr_ncol[i] == 1U) {
+            const hf_real_t v = hf_clamp(self->val[i][0], -self->lo_n[i], self->hi_n[i]);
+            out->f[j] = v * fr;
+            cost += v * v * self->wi[i];
+            continue;
+        }
+        hf_real_t f0 = self->val[i][0];
+        hf_real_t f1 = self->val[i][1];
+        if (self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER) {
+            const hf_real_t u = f0 * self->cdir[i] + f1 * self->sdir[i];
+            const hf_real_t w = -f0 * self->sdir[i] + f1 * self->cdir[i];
+            if (!(u >= HF_R(0.0) && w <= u * self->tmax[i] && w >= u * self->tmin[i])) {
+                const hf_real_t *ray = self->blim[i][w > HF_R(0.0) ? 1U : 0U];
+                const hf_real_t d = hf_max(HF_R(0.0), f0 * ray[0] + f1 * ray[1]);
+                f0 = d * ray[0];
+                f1 = d * ray[1];
+            }
+        }
+        const hf_real_t m2 = f0 * f0 + f1 * f1;
+        if (m2 > self->winv[i]) {
+            const hf_real_t sc = self->hi_n[i] / hf_sqrt(m2);
+            f0 *= sc;
+            f1 *= sc;
+        }
+        out->f[j] = f0 * fr;
+        out->f[j + 1U] = f1 * fr;
+        cost += (f0 * f0 + f1 * f1) * self->wi[i];
+    }
     out->flags = flags;
     out->iterations = iters;
     out->passes = 1;
-    out->cost = hf_minpower_cost(self, out->f);
+    out->cost = cost;
     apply_T(self, out->f, out->tau_achieved);
     if ((flags & HF_MP_FLAG_SATURATED) != 0U) {
         self->err.saturated++;
