@@ -893,49 +893,50 @@ static void dual_eval(hf_minpower_t *self, const hf_real_t y[HF_DOF], bool aster
         hf_real_t j00;
         hf_real_t j01;
         hf_real_t j11;
+        bool disc = true; /* the set is the disc here (azimuth, or main inside its cone) */
         if (main) {
             const hf_real_t cd = self->cdir[i];
             const hf_real_t sd = self->sdir[i];
             const hf_real_t p0 = f0 * cd + f1 * sd;
             const hf_real_t p1 = -f0 * sd + f1 * cd;
-            if (p0 > HF_R(0.0) && p1 <= p0 * self->tmax[i] && p1 >= p0 * self->tmin[i] &&
-                p0 * p0 + p1 * p1 <= w) {
-                self->val[i][0] = f0;
-                self->val[i][1] = f1;
-                continue; /* inside cone and disc */
+            disc = p0 > HF_R(0.0) && p1 <= p0 * self->tmax[i] && p1 >= p0 * self->tmin[i];
+            if (!disc) {
+                hf_real_t q0 = p0;
+                hf_real_t q1 = p1;
+                hf_real_t jl[2][2];
+                bool on_ray;
+                hf_real_t cmag;
+                proj_cone_disc(self, i, &q0, &q1, hi, jl, &on_ray, &cmag);
+                f0 = q0 * cd - q1 * sd;
+                f1 = q0 * sd + q1 * cd;
+                /* J = w R jl R^T, R = [[cd, -sd], [sd, cd]]. */
+                const hf_real_t a00 = cd * jl[0][0] - sd * jl[1][0];
+                const hf_real_t a01 = cd * jl[0][1] - sd * jl[1][1];
+                const hf_real_t a10 = sd * jl[0][0] + cd * jl[1][0];
+                const hf_real_t a11 = sd * jl[0][1] + cd * jl[1][1];
+                j00 = w * (a00 * cd - a01 * sd);
+                j01 = w * (a00 * sd + a01 * cd);
+                j11 = w * (a10 * sd + a11 * cd);
+                nray += on_ray;
+                nsat += cmag > hi;
             }
-            hf_real_t q0 = p0;
-            hf_real_t q1 = p1;
-            hf_real_t jl[2][2];
-            bool on_ray;
-            hf_real_t cmag;
-            proj_cone_disc(self, i, &q0, &q1, hi, jl, &on_ray, &cmag);
-            f0 = q0 * cd - q1 * sd;
-            f1 = q0 * sd + q1 * cd;
-            /* J = w R jl R^T, R = [[cd, -sd], [sd, cd]]. */
-            const hf_real_t a00 = cd * jl[0][0] - sd * jl[1][0];
-            const hf_real_t a01 = cd * jl[0][1] - sd * jl[1][1];
-            const hf_real_t a10 = sd * jl[0][0] + cd * jl[1][0];
-            const hf_real_t a11 = sd * jl[0][1] + cd * jl[1][1];
-            j00 = w * (a00 * cd - a01 * sd);
-            j01 = w * (a00 * sd + a01 * cd);
-            j11 = w * (a10 * sd + a11 * cd);
-            nray += on_ray;
-            nsat += cmag > hi;
-        } else {
+        }
+        if (disc) {
+            /* Projection onto the disc (radial clip), its Jacobian in the body frame. */
             const hf_real_t mag2 = f0 * f0 + f1 * f1;
             if (mag2 <= w) { /* |f| <= hi, hi^2 = w */
                 self->val[i][0] = f0;
                 self->val[i][1] = f1;
                 continue;
             }
-            const hf_real_t mag = hf_sqrt(mag2);
-            const hf_real_t sc = hi / mag;
-            const hf_real_t u0 = f0 / mag;
-            const hf_real_t u1 = f1 / mag;
-            j00 = w * sc * (HF_R(1.0) - u0 * u0);
-            j11 = w * sc * (HF_R(1.0) - u1 * u1);
-            j01 = -w * sc * u0 * u1;
+            const hf_real_t inv = HF_R(1.0) / hf_sqrt(mag2);
+            const hf_real_t sc = hi * inv;
+            const hf_real_t u0 = f0 * inv;
+            const hf_real_t u1 = f1 * inv;
+            const hf_real_t ws = w * sc;
+            j00 = ws * (HF_R(1.0) - u0 * u0);
+            j11 = ws * (HF_R(1.0) - u1 * u1);
+            j01 = -ws * u0 * u1;
             f0 *= sc;
             f1 *= sc;
             nsat += 1U;
