@@ -1022,6 +1022,42 @@ static hf_real_t dual_support(const hf_minpower_t *self, const hf_real_t y[HF_DO
     return sup;
 }
 
+/* Solve H d = r for a symmetric 3x3 H by an unrolled Cholesky factorisation (the Newton
+ * system; hf_chol3_factor/solve do the same with loops and a relative pivot test). False when
+ * a pivot is not positive (or NaN). */
+static bool solve3_spd(const hf_mat3_t *h, const hf_real_t r[HF_DOF], hf_real_t d[HF_DOF])
+{
+    const hf_real_t a00 = h->m[0][0];
+    if (!(a00 > HF_R(0.0))) {
+        return false;
+    }
+    const hf_real_t l00 = hf_sqrt(a00);
+    const hf_real_t i0 = HF_R(1.0) / l00;
+    const hf_real_t l10 = h->m[1][0] * i0;
+    const hf_real_t l20 = h->m[2][0] * i0;
+    const hf_real_t a11 = h->m[1][1] - l10 * l10;
+    if (!(a11 > HF_R(0.0))) {
+        return false;
+    }
+    const hf_real_t l11 = hf_sqrt(a11);
+    const hf_real_t i1 = HF_R(1.0) / l11;
+    const hf_real_t l21 = (h->m[2][1] - l20 * l10) * i1;
+    const hf_real_t a22 = h->m[2][2] - l20 * l20 - l21 * l21;
+    if (!(a22 > HF_R(0.0))) {
+        return false;
+    }
+    const hf_real_t i2 = HF_R(1.0) / hf_sqrt(a22);
+    const hf_real_t z0 = r[0] * i0;
+    const hf_real_t z1 = (r[1] - l10 * z0) * i1;
+    const hf_real_t z2 = (r[2] - l20 * z0 - l21 * z1) * i2;
+    const hf_real_t x2 = z2 * i2;
+    const hf_real_t x1 = (z1 - l21 * x2) * i1;
+    d[0] = (z0 - l10 * x1 - l20 * x2) * i0;
+    d[1] = x1;
+    d[2] = x2;
+    return true;
+}
+
 /* Semi-smooth Newton on the dual from y_start. On success (T f = tau_n within a quarter of
  * MP_FEAS_TOL) val/mode hold f(y) and the SATURATED / RUDDER_LIMIT bits of the result are
  * OR-ed into *flags. Every iteration is one evaluation when the full step is accepted (the
@@ -1045,7 +1081,8 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
         ++*iters;
         const hf_real_t r[HF_DOF] = {tau_n[0] - cur->tf[0], tau_n[1] - cur->tf[1],
                                      tau_n[2] - cur->tf[2]};
-        if (inf_norm3(r) <= tol) {
+        const hf_real_t rn = inf_norm3(r);
+        if (rn <= tol) {
             *flags |= (cur->nsat > 0U ? HF_MP_FLAG_SATURATED : 0U) |
                       (cur->nray > 0U ? HF_MP_FLAG_RUDDER_LIMIT : 0U);
             return true;
@@ -1054,7 +1091,6 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
          * infeasible (for this main-propeller half-plane); stop early. Evaluated only when the
          * residual did not drop tenfold in the last step (no quadratic convergence: likely
          * infeasible), which saves its cost on the common feasible solve. */
-        const hf_real_t rn = inf_norm3(r);
         if (it > 0U && rn > HF_R(0.1) * r_prev) {
             const hf_real_t ytau = y[0] * tau_n[0] + y[1] * tau_n[1] + y[2] * tau_n[2];
             const hf_real_t ynorm = hf_fabs(y[0]) + hf_fabs(y[1]) + hf_fabs(y[2]);
@@ -1070,12 +1106,10 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
         for (uint32_t k = 0; k < HF_DOF; ++k) {
             h->m[k][k] += mu;
         }
-        hf_mat3_t l;
         hf_real_t d[HF_DOF];
-        if (hf_chol3_factor(h, HF_R(0.0), &l) != HF_OK) {
+        if (!solve3_spd(h, r, d)) {
             return false;
         }
-        hf_chol3_solve(&l, r, d);
         const hf_real_t slope = r[0] * d[0] + r[1] * d[1] + r[2] * d[2];
         hf_real_t t = HF_R(1.0);
         bool accepted = false;
@@ -1084,10 +1118,13 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
             dual_eval(self, yt, astern, trial);
             /* Armijo on the dual value; near the optimum the increase (~ |r|^2) is below the
              * rounding of g, so a step that halves the residual is accepted as well. */
-            const hf_real_t rt[HF_DOF] = {tau_n[0] - trial->tf[0], tau_n[1] - trial->tf[1],
-                                          tau_n[2] - trial->tf[2]};
-            if (trial->g >= cur->g + HF_R(1e-4) * t * slope ||
-                inf_norm3(rt) <= HF_R(0.5) * inf_norm3(r)) {
+            bool ok = trial->g >= cur->g + HF_R(1e-4) * t * slope;
+            if (!ok) {
+                const hf_real_t rt[HF_DOF] = {tau_n[0] - trial->tf[0], tau_n[1] - trial->tf[1],
+                                              tau_n[2] - trial->tf[2]};
+                ok = inf_norm3(rt) <= HF_R(0.5) * rn;
+            }
+            if (ok) {
                 y[0] = yt[0];
                 y[1] = yt[1];
                 y[2] = yt[2];
