@@ -20,7 +20,7 @@ hf_status_t hf_controller_config_default(hf_controller_config_t *cfg, const hf_v
     cfg->dt_s = dt_s;
     cfg->pid_mode = HF_PID_WINDOWED;
     cfg->feedforward = true;
-    cfg->bias_feedforward = false;
+    cfg->bias_feedforward = vessel->bias_feedforward;
     hf_status_t st = hf_ekf_config_default(&cfg->ekf, vessel, dt_s);
     if (st == HF_OK) {
         st = hf_guid_config_default(&cfg->guid, vessel, dt_s);

@@ -169,7 +169,8 @@ typedef struct {
 } hf_controller_t;
 
 /// Defaults for a vessel: EKF and guidance from their *_config_default, minimum-power
-/// defaults, WINDOWED PID, feed-forward on, tau_max from the thrusters. HF_E_ARG on NULL.
+/// defaults, WINDOWED PID, feed-forward on, bias feed-forward = vessel->bias_feedforward
+/// (default false), tau_max from the thrusters. HF_E_ARG on NULL.
 hf_status_t hf_controller_config_default(hf_controller_config_t *cfg, const hf_vessel_t *vessel,
                                          hf_real_t dt_s);
 

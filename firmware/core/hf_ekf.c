@@ -58,6 +58,13 @@ hf_status_t hf_ekf_config_default(hf_ekf_config_t *cfg, const hf_vessel_t *vesse
         } else {
             cfg->wave_std[j] = j < 2U ? HF_R(0.5) : HF_R(0.5) * deg;
         }
+        /* The vessel file's values where set (0 = keep the default above). */
+        if (vessel->meas_std[j] != HF_R(0.0)) {
+            cfg->meas_std[j] = vessel->meas_std[j];
+        }
+        if (vessel->wave_std[j] != HF_R(0.0)) {
+            cfg->wave_std[j] = vessel->wave_std[j];
+        }
         cfg->acc_noise[j] = HF_R(0.05) * a;
         /* The bias of x and y is scaled by the surge mass (it is an earth-frame force). */
         const hf_real_t mb = j < 2U ? vessel->mass_diag[0] : m;

@@ -86,6 +86,15 @@ typedef struct {
     hf_depth_cfg_t depth;
     hf_real_t wave_peak_period_s; ///< EKF wave-model tuning, s (> 0)
     hf_real_t wave_damping;       ///< EKF wave-model relative damping zeta (0..1)
+    /// EKF measurement noise std (x m, y m, psi rad), > 0; 0 = hf_ekf_config_default's
+    /// default for that axis. File: [estimator] meas_std = [m, m, deg] (optional).
+    hf_real_t meas_std[HF_DOF];
+    /// EKF expected std of the wave-frequency motion (x m, y m, psi rad), > 0; 0 = default.
+    /// File: [estimator] wave_std = [m, m, deg] (optional).
+    hf_real_t wave_std[HF_DOF];
+    /// Controller bias feed-forward -R^T b (hf_controller_config_t.bias_feedforward).
+    /// File: [control] bias_feedforward (optional, default false).
+    bool bias_feedforward;
 } hf_vessel_t;
 
 /// Name of a thruster type as written in vessel files ("tunnel", "fixed", "azimuth",

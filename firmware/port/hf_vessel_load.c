@@ -264,10 +264,11 @@ static const char *const k_vessel_keys[] = {
     "name",        "length_m",   "beam_m",          "draft_m",   "displacement_m3",
     "block_coeff", "allocation", "control_point_m", "mass_diag", "damp_lin",
     NULL};
-static const char *const k_control_keys[] = {"kp", "kd", "ki", "ti_s", NULL};
+static const char *const k_control_keys[] = {"kp", "kd", "ki", "ti_s", "bias_feedforward", NULL};
 static const char *const k_guidance_keys[] = {"max_speed_m_s", "max_yaw_rate_deg_s",
                                               "max_accel_m_s2", "max_yaw_accel_deg_s2", NULL};
-static const char *const k_estimator_keys[] = {"wave_peak_period_s", "wave_damping", NULL};
+static const char *const k_estimator_keys[] = {"wave_peak_period_s", "wave_damping", "meas_std",
+                                               "wave_std", NULL};
 static const char *const k_depth_keys[] = {"enabled", "kp_N_m",     "kd_N_s_m",      "ki_N_m_s",
                                            "mass_kg", "damp_N_s_m", "max_speed_m_s", NULL};
 static const char *const k_thruster_keys[] = {"id",
@@ -380,6 +381,15 @@ static bool load_control(ld_t *L, hf_vessel_t *v)
         v->gains.ki[k] = R(ki[k]);
     }
     v->gains.ti_s = R(ti);
+    const hf_toml_entry_t *e = hf_toml_get(L->doc, t, "bias_feedforward");
+    v->bias_feedforward = false;
+    if (e != NULL) {
+        if (e->type != HF_TOML_BOOL) {
+            return ld_fail(L, HF_E_CONFIG, e->line, "control.bias_feedforward",
+                           "must be true or false, not a %s", hf_toml_type_str(e->type)) == HF_OK;
+        }
+        v->bias_feedforward = e->b;
+    }
     return true;
 }
 
@@ -418,6 +428,19 @@ static bool load_estimator(ld_t *L, hf_vessel_t *v)
     }
     v->wave_peak_period_s = R(tp);
     v->wave_damping = R(z);
+    /* Optional noise levels [m, m, deg]; absent = 0 = the EKF's defaults (docs/ekf.md). */
+    static const char *const std_keys[2] = {"meas_std", "wave_std"};
+    for (int q = 0; q < 2; ++q) {
+        hf_real_t *dst = q == 0 ? v->meas_std : v->wave_std;
+        double a[3] = {0.0, 0.0, 0.0};
+        if (hf_toml_get(L->doc, t, std_keys[q]) != NULL &&
+            !get_vec(L, t, "estimator", std_keys[q], 3, C_POS, a)) {
+            return false;
+        }
+        dst[0] = R(a[0]);
+        dst[1] = R(a[1]);
+        dst[2] = R(a[2] * DEG2RAD);
+    }
     return true;
 }
 

@@ -307,10 +307,13 @@ static void test_controller__tanker_with_bias_feedforward_holds_bls(void **state
     (void)state;
     /* The same vessel with the EKF's bias fed forward, a push with sway and yaw parts. */
     static hf_controller_t ctl;
-    const hf_vessel_t v = tanker();
+    hf_vessel_t v = tanker();
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
-    cfg.bias_feedforward = true;
+    assert_false(cfg.bias_feedforward); /* the seed's default: integral only */
+    v.bias_feedforward = true;          /* [control] bias_feedforward = true */
+    assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
+    assert_true(cfg.bias_feedforward);
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
     const double f_env[3] = {-4.0e5, 1.0e5, -2.0e7};
     double mean_e, max_e;

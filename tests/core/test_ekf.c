@@ -574,6 +574,37 @@ static void test_ekf__init_rejects_bad_config(void **state)
     assert_true(out.eta[0] == HF_R(0.0));
 }
 
+/// The vessel's optional noise levels replace the defaults axis by axis (0 keeps the default),
+/// reach the filter (R = meas_std^2), and a bad one is refused by init.
+static void test_ekf__config_default_takes_vessel_noise_levels(void **state)
+{
+    (void)state;
+    hf_vessel_t v = tanker();
+    hf_ekf_config_t d, c;
+    assert_int_equal(hf_ekf_config_default(&d, &v, HF_R(0.1)), HF_OK);
+    /* The documented defaults of a surface vessel: 0.3 m, 0.3 m, 0.5 deg; 0.5 m, 0.5 m, 0.5 deg. */
+    assert_true(fabs((double)d.meas_std[0] - 0.3) < 1e-6);
+    assert_true(fabs((double)d.meas_std[2] - 0.5 * DEG) < 1e-7);
+    assert_true(fabs((double)d.wave_std[1] - 0.5) < 1e-6);
+    v.meas_std[0] = HF_R(1.25);
+    v.meas_std[2] = (hf_real_t)(2.0 * DEG);
+    v.wave_std[1] = HF_R(3.5);
+    assert_int_equal(hf_ekf_config_default(&c, &v, HF_R(0.1)), HF_OK);
+    assert_true(c.meas_std[0] == HF_R(1.25));
+    assert_true(c.meas_std[1] == d.meas_std[1]);
+    assert_true(c.meas_std[2] == (hf_real_t)(2.0 * DEG));
+    assert_true(c.wave_std[0] == d.wave_std[0]);
+    assert_true(c.wave_std[1] == HF_R(3.5));
+    assert_true(c.wave_std[2] == d.wave_std[2]);
+    hf_ekf_t ekf;
+    assert_int_equal(hf_ekf_init(&ekf, &c), HF_OK);
+    assert_true(fabs((double)ekf.r_diag[0] - 1.25 * 1.25) < 1e-5);
+    assert_true(fabs((double)ekf.r_diag[1] - 0.09) < 1e-6);
+    v.wave_std[2] = HF_R(-1.0);
+    assert_int_equal(hf_ekf_config_default(&c, &v, HF_R(0.1)), HF_OK);
+    assert_int_equal(hf_ekf_init(&ekf, &c), HF_E_RANGE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -585,6 +616,7 @@ int main(void)
         cmocka_unit_test(test_ekf__persistent_jump_reinitialises_after_max_rejects),
         cmocka_unit_test(test_ekf__heading_wraps_through_pi),
         cmocka_unit_test(test_ekf__init_rejects_bad_config),
+        cmocka_unit_test(test_ekf__config_default_takes_vessel_noise_levels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

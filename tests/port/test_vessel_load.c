@@ -415,6 +415,56 @@ static void test_vessel_load__wrong_types_and_shapes_are_refused(void **state)
                    "control.kd: must be an array of 3 numbers, not a float");
 }
 
+/// The optional EKF noise levels and bias feed-forward: absent = 0 / false (the core's
+/// defaults), present = SI values (deg -> rad), strictly checked (finite, > 0, 3 numbers, bool).
+static void test_vessel_load__optional_noise_levels_and_bias_feedforward(void **state)
+{
+    (void)state;
+    char path[512];
+    write_file("noise_absent", kBase, path, sizeof path);
+    memset(&g_v, 0x5a, sizeof g_v);
+    assert_int_equal(hf_vessel_load(path, &g_v, NULL, g_err, sizeof g_err), HF_OK);
+    for (int j = 0; j < 3; ++j) {
+        assert_true(g_v.meas_std[j] == HF_R(0.0));
+        assert_true(g_v.wave_std[j] == HF_R(0.0));
+    }
+    assert_false(g_v.bias_feedforward);
+
+    const char *text = edit(kBase, "wave_damping = 0.1\n",
+                            "wave_damping = 0.1\nmeas_std = [0.2, 0.4, 0.25]\n"
+                            "wave_std = [1.5, 2.5, 3.0]\n");
+    text = edit(text, "ti_s = 10.0\n", "ti_s = 10.0\nbias_feedforward = true\n");
+    write_file("noise_set", text, path, sizeof path);
+    assert_int_equal(hf_vessel_load(path, &g_v, NULL, g_err, sizeof g_err), HF_OK);
+    assert_near_rel((double)g_v.meas_std[0], 0.2);
+    assert_near_rel((double)g_v.meas_std[1], 0.4);
+    assert_near_rel((double)g_v.meas_std[2], 0.25 * PI / 180.0);
+    assert_near_rel((double)g_v.wave_std[0], 1.5);
+    assert_near_rel((double)g_v.wave_std[1], 2.5);
+    assert_near_rel((double)g_v.wave_std[2], 3.0 * PI / 180.0);
+    assert_true(g_v.bias_feedforward);
+
+    expect_refusal(
+        "meas_zero",
+        edit(kBase, "wave_damping = 0.1\n", "wave_damping = 0.1\nmeas_std = [0.2, 0.0, 1.0]\n"),
+        HF_E_RANGE, 21, "estimator.meas_std: element 1 must be > 0 (got 0)");
+    expect_refusal(
+        "wave_neg",
+        edit(kBase, "wave_damping = 0.1\n", "wave_damping = 0.1\nwave_std = [0.2, 0.3, -1.0]\n"),
+        HF_E_RANGE, 21, "estimator.wave_std: element 2 must be > 0 (got -1)");
+    expect_refusal(
+        "meas_nan",
+        edit(kBase, "wave_damping = 0.1\n", "wave_damping = 0.1\nmeas_std = [nan, 0.3, 1.0]\n"),
+        HF_E_RANGE, 21, "estimator.meas_std: element 0 must be finite (got nan)");
+    expect_refusal(
+        "wave_len",
+        edit(kBase, "wave_damping = 0.1\n", "wave_damping = 0.1\nwave_std = [0.2, 0.3]\n"),
+        HF_E_CONFIG, 21, "estimator.wave_std: must have 3 elements (got 2)");
+    expect_refusal("bff_type", edit(kBase, "ti_s = 10.0\n", "ti_s = 10.0\nbias_feedforward = 1\n"),
+                   HF_E_CONFIG, 13,
+                   "control.bias_feedforward: must be true or false, not a integer");
+}
+
 static void test_vessel_load__syntax_errors_carry_file_and_line(void **state)
 {
     (void)state;
@@ -529,6 +579,7 @@ int main(void)
         cmocka_unit_test(test_vessel_load__layout_without_rank_3_is_refused),
         cmocka_unit_test(test_vessel_load__unknown_key_or_table_is_refused),
         cmocka_unit_test(test_vessel_load__wrong_types_and_shapes_are_refused),
+        cmocka_unit_test(test_vessel_load__optional_noise_levels_and_bias_feedforward),
         cmocka_unit_test(test_vessel_load__syntax_errors_carry_file_and_line),
         cmocka_unit_test(test_vessel_load__depth_loop_needs_gains_and_a_vertical_thruster),
         cmocka_unit_test(test_vessel_load__plant_tables_are_skipped),
