@@ -10,10 +10,14 @@
 /// eq. 19) and f^T W f is the sum of squared thrust utilisations (dimensionless).
 /// Closed form of the KKT system (seed eq. 22-23):  f = W^-1 T^T (T W^-1 T^T)^-1 tau.
 ///
-/// Per-call cost: with no active constraint, one 3 x m matrix-vector product on factors
-/// precomputed when the readiness mask or the limits change. With active constraints (rudder
-/// limit, saturation), one 3x3 Cholesky solve per iteration, at most HF_MP_MAX_ITER iterations
-/// per pass and at most 1 + HF_DOF + HF_MP_BISECT passes when the demand is infeasible.
+/// Per-call cost (hf_minpower_step, fast paths, FREE rudder mode): with no active constraint,
+/// one 3 x m matrix-vector product on factors precomputed when the readiness mask or the
+/// limits change plus a limit check without sqrt/atan2 (tanker, m = 9: ~390 instructions);
+/// with only a rudder limit active, a rank-one (Sherman-Morrison) update of the 3x3 system
+/// (~1,300); with any other limit active, the exact dual Newton solver, typically 3-4
+/// iterations (~4,100). Otherwise (infeasible demands, astern, SEED mode, under-actuation) the
+/// general active-set path: one 3x3 Cholesky solve per iteration, at most HF_MP_MAX_ITER
+/// iterations per pass and at most 1 + HF_DOF + HF_MP_BISECT passes.
 /// No heap, no recursion, all workspaces inside hf_minpower_t. See docs/minpower.md.
 #ifndef HF_MINPOWER_H
 #define HF_MINPOWER_H
@@ -31,8 +35,9 @@ extern "C" {
 /// the mode of a main propeller (at most twice each) or fixes one thruster at a limit.
 #define HF_MP_MAX_ITER (3 * HF_MAX_THRUSTERS + 2)
 
-/// Dual Newton iterations of the exact fallback (used only when the active-set pass does not
-/// meet tau: near the capacity boundary, see docs/minpower.md).
+/// Dual Newton iterations of the exact convex solver (saturated demands on the fast path, the
+/// polish of an active-set pass with a limit active, and the fallback when that pass does not
+/// meet tau; see docs/minpower.md).
 #define HF_MP_NEWTON_ITER 40
 
 /// Bisection steps on the scale of the yielding axis when the demand is infeasible
@@ -78,15 +83,16 @@ typedef struct {
 
 /// Result of one allocation.
 typedef struct {
-    uint32_t m;                     ///< number of generalised thrusts (columns of T)
-    hf_real_t f[HF_MAX_GEN];        ///< generalised thrusts in hf_cfgmat_t column order, N; the
-                                    ///< result is f[0 .. m-1] (the fast paths write only those; bad
-                                    ///< input, no thruster and the general path zero the rest)
-    hf_real_t tau_achieved[HF_DOF]; ///< T f: N, N, N m
-    hf_real_t cost;                 ///< f^T W f = sum (f_j / max_fwd_j)^2, dimensionless
-    uint32_t flags;                 ///< HF_MP_FLAG_* bits
-    uint32_t iterations;            ///< active-set iterations used (all passes)
-    uint32_t passes;                ///< allocation passes (1 when tau was feasible)
+    uint32_t m;              ///< number of generalised thrusts (columns of T)
+    hf_real_t f[HF_MAX_GEN]; ///< generalised thrusts in hf_cfgmat_t column order, N; the
+                             ///< result is f[0 .. m-1] (the fast paths write only those; bad
+                             ///< input, no thruster and the general path zero the rest)
+    hf_real_t
+        tau_achieved[HF_DOF]; ///< T f: N, N, N m (no active limit: the demand, = T f to rounding)
+    hf_real_t cost;           ///< f^T W f = sum (f_j / max_fwd_j)^2, dimensionless
+    uint32_t flags;           ///< HF_MP_FLAG_* bits
+    uint32_t iterations;      ///< active-set iterations used (all passes)
+    uint32_t passes;          ///< allocation passes (1 when tau was feasible)
 } hf_minpower_output_t;
 
 /// Counters (never reset by step; cleared by hf_minpower_reset).
