@@ -87,12 +87,12 @@ typedef struct {
     hf_real_t f[HF_MAX_GEN]; ///< generalised thrusts in hf_cfgmat_t column order, N; the
                              ///< result is f[0 .. m-1] (the fast paths write only those; bad
                              ///< input, no thruster and the general path zero the rest)
-    hf_real_t
-        tau_achieved[HF_DOF]; ///< T f: N, N, N m (no active limit: the demand, = T f to rounding)
-    hf_real_t cost;           ///< f^T W f = sum (f_j / max_fwd_j)^2, dimensionless
-    uint32_t flags;           ///< HF_MP_FLAG_* bits
-    uint32_t iterations;      ///< active-set iterations used (all passes)
-    uint32_t passes;          ///< allocation passes (1 when tau was feasible)
+    /// T f: N, N, N m. With no active limit the demand itself (equal to T f to rounding).
+    hf_real_t tau_achieved[HF_DOF];
+    hf_real_t cost;      ///< f^T W f = sum (f_j / max_fwd_j)^2, dimensionless
+    uint32_t flags;      ///< HF_MP_FLAG_* bits
+    uint32_t iterations; ///< active-set iterations + dual Newton iterations (all passes)
+    uint32_t passes;     ///< allocation passes (1 when tau was feasible)
 } hf_minpower_output_t;
 
 /// Counters (never reset by step; cleared by hf_minpower_reset).
