@@ -318,6 +318,32 @@ def case_alloc_minpower_tanker():
     check("No.6 main prop+rudder" in p.stdout, "text output lists the thrusters")
 
 
+def case_alloc_auto_method():
+    """allocation = "auto": Walsh for the ROV's X layout, minimum power for the tanker (whose T
+    has no Walsh structure), each giving exactly what the explicit method gives."""
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, want in (("rov_ukwial", "walsh"), ("shuttle_tanker", "minpower")):
+            with open(vessel(name)) as fh:
+                text = fh.read()
+            lines = [ln for ln in text.splitlines() if ln.startswith("allocation = ")]
+            check(len(lines) == 1, f"{name}: one allocation line")
+            path = os.path.join(tmp, name + "_auto.toml")
+            with open(path, "w") as fh:
+                fh.write(text.replace(lines[0], 'allocation = "auto"'))
+            p = run("describe", "--vessel", path, "--json", expect_rc=0)
+            check(json.loads(p.stdout)["vessel"]["allocation"] == "auto", "describe shows auto")
+            for tau in ([100.0, 50.0, 20.0], [2e5, -1e5, 3e7] if want == "minpower" else
+                        [300.0, -200.0, 60.0]):
+                t = ",".join(repr(v) for v in tau)
+                p = run("alloc", "--vessel", path, "--tau", t, "--json", expect_rc=0)
+                d = json.loads(p.stdout)
+                check(d["method"] == want, f"{name} auto: {d['method']}, expected {want}")
+                e = alloc_json(name, tau, "--method", want)
+                check(d["f_N"] == e["f_N"] and d["status"] == e["status"],
+                      f"{name} auto = {want}: {d['f_N']} vs {e['f_N']}")
+
+
 CASES = {k[5:]: v for k, v in globals().items() if k.startswith("case_")}
 
 

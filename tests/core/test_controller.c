@@ -702,6 +702,22 @@ static void test_controller__init_rejects_bad_setups(void **state)
     v.alloc_method = HF_ALLOC_AUTO;
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
     assert_false(ctl.use_walsh);
+    /* AUTO on the ROV's X layout picks Walsh; its status says so. */
+    {
+        hf_vessel_t r = rov();
+        hf_controller_config_t rc;
+        r.alloc_method = HF_ALLOC_AUTO;
+        assert_int_equal(hf_controller_config_default(&rc, &r, HF_R(0.05)), HF_OK);
+        assert_int_equal(hf_controller_init(&ctl, &r, &rc), HF_OK);
+        assert_true(ctl.use_walsh);
+        hf_controller_input_t ri;
+        memset(&ri, 0, sizeof ri);
+        ri.z_valid = true;
+        ri.ready = 0x3F;
+        hf_controller_output_t ro;
+        hf_controller_step(&ctl, &ri, &ro);
+        assert_true(ro.st.walsh);
+    }
     v.gains.kp[1] = HF_R(-1.0);
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_E_RANGE);
     v = tanker();
