@@ -793,14 +793,8 @@ static void proj_cone_disc(const hf_minpower_t *self, uint32_t i, hf_real_t *pu,
     *pw = q1;
 }
 
-/* Result of one dual evaluation. */
-typedef struct {
-    hf_real_t tf[HF_DOF]; /* T f(y), normalised */
-    hf_mat3_t h;          /* generalised Hessian sum T_i J_i T_i^T of -g */
-    hf_real_t g;          /* dual value (to be maximised) */
-    uint32_t nsat;        /* thrusters at a thrust limit (interval end, disc edge) */
-    uint32_t nray;        /* main propellers on a rudder-limit ray */
-} mp_dual_t;
+/* Result of one dual evaluation (hf_mp_dual_t, in the header for static sizing). */
+typedef hf_mp_dual_t mp_dual_t;
 
 /* Symmetric 3x3 accumulator in 6 entries: 00, 01, 02, 11, 12, 22. */
 static void sym_add(hf_real_t s[6], const hf_real_t a[HF_DOF], const hf_real_t b[HF_DOF],
@@ -1066,9 +1060,8 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
                         const hf_real_t y_start[HF_DOF], uint32_t *flags, uint32_t *iters)
 {
     hf_real_t y[HF_DOF] = {y_start[0], y_start[1], y_start[2]};
-    mp_dual_t buf[2];
-    mp_dual_t *cur = &buf[0];
-    mp_dual_t *trial = &buf[1];
+    mp_dual_t *cur = &self->dual_buf[0];
+    mp_dual_t *trial = &self->dual_buf[1];
     dual_modes(self, astern);
     self->dual_tau[0] = tau_n[0];
     self->dual_tau[1] = tau_n[1];

@@ -114,8 +114,19 @@ typedef struct {
     uint8_t slot;        ///< 0: x/axial value, 1: y value
 } hf_mp_col_t;
 
+/// One evaluation of the dual function of the exact solver (internal; in the header for static
+/// sizing).
+typedef struct {
+    hf_real_t tf[HF_DOF]; ///< T f(y), normalised
+    hf_mat3_t h;          ///< generalised Hessian sum T_i J_i T_i^T of -g
+    hf_real_t g;          ///< dual value (maximised)
+    uint32_t nsat;        ///< thrusters at a thrust limit (interval end, disc edge)
+    uint32_t nray;        ///< main propellers on a rudder-limit ray
+} hf_mp_dual_t;
+
 /// Allocator state. Caller-owned; initialise with hf_minpower_init. Everything below the
-/// public functions is internal (in the header for static sizing only). About 5 kB (double).
+/// public functions is internal (in the header for static sizing only). 10,264 bytes (double),
+/// 5,240 (float).
 typedef struct {
     hf_minpower_config_t cfg;
     hf_cfgmat_t T; ///< SI configuration matrix (hf_geometry.h)
@@ -172,6 +183,7 @@ typedef struct {
     hf_real_t y_as[HF_DOF];       ///< multiplier of the last active-set solve (warm start)
     hf_real_t fv[HF_MAX_GEN];     ///< normalised closed-form / fast-path thrusts
     hf_real_t save_f[HF_MAX_GEN]; ///< active-set result while the exact solver runs (SI)
+    hf_mp_dual_t dual_buf[2];     ///< current and trial point of the dual Newton iteration
 
     hf_minpower_counters_t err;
 } hf_minpower_t;
