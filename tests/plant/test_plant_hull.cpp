@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -71,6 +72,7 @@ TEST(plant_hull, test_crossflow__integrals_match_numerical_quadrature)
     std::uniform_real_distribution<double> uv(-2.0, 2.0), ur(-0.02, 0.02);
     const double L = 278.0;
     int inside = 0;
+    double worst2 = 0.0, worst6 = 0.0;
     for (int k = 0; k < 60; ++k) {
         const double v = uv(g), r = (k % 10 == 0) ? 0.0 : ur(g);
         double i2, i6;
@@ -82,11 +84,16 @@ TEST(plant_hull, test_crossflow__integrals_match_numerical_quadrature)
                           r * r * L * L * L;
         EXPECT_NEAR(i2, r2, 1e-9 * s2) << "v=" << v << " r=" << r;
         EXPECT_NEAR(i6, r6, 1e-9 * s2 * L) << "v=" << v << " r=" << r;
+        worst2 = std::max(worst2, std::fabs(i2 - r2) / s2);
+        worst6 = std::max(worst6, std::fabs(i6 - r6) / (s2 * L));
         if (r != 0.0 && std::fabs(v / r) < L / 2) {
             ++inside;
         }
     }
     EXPECT_GT(inside, 10); // the sign change inside the hull was exercised
+    std::printf("cross-flow vs Simpson (60 cases, %d with the kink inside the hull): max rel "
+                "diff I2 %.1e, I6 %.1e (limit 1e-9)\n",
+                inside, worst2, worst6);
 }
 
 TEST(plant_hull, test_crossflow__pure_yaw_closed_form)
@@ -120,14 +127,18 @@ TEST(plant_hull, test_free_decay__tanker_energy_never_increases)
     for (int k = 0; k < 8; ++k) {
         Plant p = make(tanker_data(), Environment(), 0.5);
         set(p, 0, 0, 0.3 * k, uu(g), 0.5 * uu(g), rr(g));
-        double e0 = energy(p), e = e0;
+        double e0 = energy(p), e = e0, worst = -1.0;
         for (int i = 0; i < 4000; ++i) {
             p.step(0.5);
             const double en = energy(p);
             ASSERT_LE(en, e * (1.0 + 1e-12) + 1e-9) << "case " << k << " step " << i;
+            worst = std::max(worst, (en - e) / e);
             e = en;
         }
         EXPECT_LT(e, 0.05 * e0);
+        std::printf("tanker free decay case %d: E0 %.3e J, E(2000 s)/E0 %.2e, largest step "
+                    "change dE/E %+.2e\n",
+                    k, e0, e / e0, worst);
     }
 }
 
@@ -139,13 +150,17 @@ TEST(plant_hull, test_free_decay__rov_energy_never_increases)
         Plant p = make(rov_data(), Environment(), 0.02);
         set(p, 0, 0, 0.0, uu(g), 0.5 * uu(g), rr(g), 0.3 * uu(g));
         const double e0 = energy(p);
-        double e = e0;
+        double e = e0, worst = -1e300;
         for (int i = 0; i < 2000; ++i) {
             p.step(0.02);
             const double en = energy(p);
             ASSERT_LE(en, e + 1e-12 * (std::fabs(e) + 1.0)) << "case " << k << " step " << i;
+            worst = std::max(worst, en - e);
             e = en;
         }
+        std::printf("rov free decay case %d: E0 %.3f J, E(40 s) %.3f J, largest step change "
+                    "dE %+.2e J\n",
+                    k, e0, e, worst);
         // the kinetic part has decayed; the buoyancy keeps lifting it at its terminal heave
         // speed, so the total keeps falling
         EXPECT_LT(e, 0.5 * e0);
@@ -171,6 +186,9 @@ TEST(plant_hull, test_current__tanker_drifts_to_the_current_velocity)
         const double to = e.current_from_rad + kPi;
         EXPECT_NEAR(vn, 1.1 * std::cos(to), 0.011) << from_deg;
         EXPECT_NEAR(ve, 1.1 * std::sin(to), 0.011) << from_deg;
+        std::printf("tanker in 1.1 m/s current from %.0f deg, after 5 days: v_ned (%+.4f, %+.4f) "
+                    "m/s, current (%+.4f, %+.4f) m/s\n",
+                    from_deg, vn, ve, 1.1 * std::cos(to), 1.1 * std::sin(to));
     }
 }
 
@@ -189,6 +207,9 @@ TEST(plant_hull, test_current__rov_drifts_to_the_current_velocity)
     // from 135 deg (south-east) -> going to the north-west
     EXPECT_NEAR(vn, 0.3 * std::cos(-kPi / 4), 0.003);
     EXPECT_NEAR(ve, 0.3 * std::sin(-kPi / 4), 0.003);
+    std::printf("rov in 0.3 m/s current from 135 deg, after 600 s: v_ned (%+.4f, %+.4f) m/s, "
+                "current (%+.4f, %+.4f) m/s\n",
+                vn, ve, 0.3 * std::cos(-kPi / 4), 0.3 * std::sin(-kPi / 4));
 }
 
 TEST(plant_hull, test_wind__head_and_beam_sign_and_magnitude)
@@ -209,6 +230,10 @@ TEST(plant_hull, test_wind__head_and_beam_sign_and_magnitude)
             EXPECT_LT(f[0], -1e5); // ~0.24 MN aft
             EXPECT_NEAR(f[1], 0.0, 1e-6 * std::fabs(f[0]));
             EXPECT_NEAR(f[3], 0.0, 1e-6 * std::fabs(f[0]) * tp.length_m);
+            std::printf("head wind 21 m/s, heading %+.0f deg: X %.1f kN (1/2 rho V^2 A_f C_X0 = "
+                        "%.1f kN), Y %.2f kN, N %.2f kN m\n",
+                        heading_deg, f[0] / 1e3, -q * tp.wind_af_m2 * tp.wind.cx.front() / 1e3,
+                        f[1] / 1e3, f[3] / 1e3);
         }
         {
             // beam wind from starboard: pushes to port (-y) with 1/2 rho V^2 A_s C_Y(90)
@@ -223,6 +248,10 @@ TEST(plant_hull, test_wind__head_and_beam_sign_and_magnitude)
             EXPECT_NEAR(f[1], -q * tp.wind_as_m2 * cy, 1e-6 * std::fabs(f[1]));
             EXPECT_LT(f[1], -4e5);
             EXPECT_LT(std::fabs(f[0]), 0.05 * std::fabs(f[1]));
+            std::printf("beam wind 21 m/s from starboard, heading %+.0f deg: Y %.1f kN (1/2 rho "
+                        "V^2 A_s C_Y90 = %.1f kN), X %.2f kN, N %.1f kN m\n",
+                        heading_deg, f[1] / 1e3, -q * tp.wind_as_m2 * cy / 1e3, f[0] / 1e3,
+                        f[3] / 1e3);
         }
     }
 }
@@ -238,6 +267,8 @@ TEST(plant_hull, test_wind__load_pushes_the_free_vessel_downwind)
     }
     const State s = p.state();
     EXPECT_LT(s.y_m, -10.0); // moved west
+    std::printf("free tanker, 21 m/s wind from the east, 600 s: moved to (%.1f, %.1f) m\n", s.x_m,
+                s.y_m);
 }
 
 namespace
@@ -388,6 +419,13 @@ TEST(plant_hull, test_rotation__rotating_the_whole_scenario_rotates_the_result)
     const WaveMotion wa = a.wave_motion(), wb = b.wave_motion();
     EXPECT_NEAR(wa.surge_m, wb.surge_m, 1e-9);
     EXPECT_NEAR(wa.yaw_rad, wb.yaw_rad, 1e-12);
+    std::printf("rotation by %.1f rad: moved %.1f m; |pos_b - R pos_a| %.1e m, heading %.1e rad, "
+                "|nu_b - nu_a| %.1e\n",
+                d, std::hypot(sa.x_m - 10.0, sa.y_m - 5.0),
+                std::hypot(sb.x_m - (c * sa.x_m - s * sa.y_m), sb.y_m - (s * sa.x_m + c * sa.y_m)),
+                std::fabs(std::remainder(sb.psi_rad - sa.psi_rad - d, 2 * kPi)),
+                std::max({std::fabs(sb.u_m_s - sa.u_m_s), std::fabs(sb.v_m_s - sa.v_m_s),
+                          std::fabs(sb.r_rad_s - sa.r_rad_s)}));
 }
 
 namespace

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -54,13 +55,15 @@ TEST(plant_thruster, test_thruster__slew_force_follows_rate_limited_actual_angle
     t.command(c);
     const double rate = 9.0 * kPi / 180.0, dt = 0.1;
     double prev = t.feedback().true_angle_rad;
-    double max_side = 0.0;
+    double max_side = 0.0, max_rate = 0.0, max_dir = 0.0;
     for (int i = 1; i <= 250; ++i) {
         t.step(dt);
         const ThrusterFeedback fb = t.feedback();
         EXPECT_LE(std::fabs(fb.true_angle_rad - prev), rate * dt + 1e-12);
         const double dir = std::atan2(fb.fy_N, fb.fx_N);
         EXPECT_NEAR(std::remainder(dir - fb.true_angle_rad, 2 * kPi), 0.0, 1e-9);
+        max_rate = std::max(max_rate, std::fabs(fb.true_angle_rad - prev) / dt);
+        max_dir = std::max(max_dir, std::fabs(std::remainder(dir - fb.true_angle_rad, 2 * kPi)));
         const double expect = std::min(rate * dt * i, 170.0 * kPi / 180.0);
         EXPECT_NEAR(fb.true_angle_rad, expect, 1e-9) << i;
         EXPECT_NEAR(std::hypot(fb.fx_N, fb.fy_N), 3.9e4 * 2.5 * 2.5, 1e-6);
@@ -72,6 +75,9 @@ TEST(plant_thruster, test_thruster__slew_force_follows_rate_limited_actual_angle
     }
     // it pushed sideways at full thrust while passing 90 deg (the seed's azimuth transient)
     EXPECT_NEAR(max_side, 3.9e4 * 2.5 * 2.5, 1e3);
+    std::printf("azimuth slew 0 -> 170 deg: max angle rate %.4f deg/s (limit 9), max |force "
+                "direction - actual angle| %.1e rad, max side force %.1f kN of %.1f kN\n",
+                max_rate * 180.0 / kPi, max_dir, max_side / 1e3, 3.9e4 * 2.5 * 2.5 / 1e3);
 }
 
 TEST(plant_thruster, test_thruster__full_rotation_azimuth_takes_shorter_way)

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 using namespace hfplant;
@@ -86,6 +87,8 @@ TEST(plant_waves, test_jonswap__spectral_peak_at_tp)
                 }
             }
             EXPECT_NEAR(2 * kPi / wbest, tp, 1e-3 * tp) << "gamma=" << gamma;
+            std::printf("spectrum peak: gamma %.1f Tp %.2f s -> %.4f s\n", gamma, tp,
+                        2 * kPi / wbest);
         }
     }
 }
@@ -101,6 +104,8 @@ TEST(plant_waves, test_jonswap__discretised_m0_gives_hs_within_1pct)
                 m0 += 0.5 * w.amplitude_m * w.amplitude_m;
             }
             EXPECT_NEAR(4.0 * std::sqrt(m0), 0.5, 0.005) << "gamma=" << gamma << " N=" << n;
+            std::printf("discretised: gamma %.1f N %3d: 4 sqrt(m0) = %.5f m (Hs 0.5, %+.3f %%)\n",
+                        gamma, n, 4.0 * std::sqrt(m0), (8.0 * std::sqrt(m0) - 1.0) * 100.0);
         }
     }
 }
@@ -116,6 +121,8 @@ TEST(plant_waves, test_jonswap__discrete_peak_component_near_tp)
     }
     const double dw = (3.5 - 0.5) * (2 * kPi / 8.64) / 100.0;
     EXPECT_NEAR(c[k].omega_rad_s, 2 * kPi / 8.64, 1.5 * dw);
+    std::printf("largest discrete component: %.4f rad/s = %.2f s (Tp 8.64 s, bin %.4f rad/s)\n",
+                c[k].omega_rad_s, 2 * kPi / c[k].omega_rad_s, dw);
 }
 
 TEST(plant_waves, test_jonswap__realised_elevation_hs_within_1pct_over_long_record)
@@ -133,6 +140,9 @@ TEST(plant_waves, test_jonswap__realised_elevation_hs_within_1pct_over_long_reco
         }
         const double var = s2 / n - (s / n) * (s / n);
         EXPECT_NEAR(4.0 * std::sqrt(var), 0.5, 0.005) << "seed " << seed;
+        std::printf("realised 6 h record, seed %u: 4 std(zeta) = %.5f m (Hs 0.5, %+.3f %%)\n",
+                    static_cast<unsigned>(seed), 4.0 * std::sqrt(var),
+                    (8.0 * std::sqrt(var) - 1.0) * 100.0);
     }
 }
 
@@ -166,6 +176,8 @@ TEST(plant_waves, test_jonswap__realised_record_spectrum_peaks_at_tp)
         }
     }
     EXPECT_NEAR(wbest, wp, 0.03) << "peak period " << 2 * kPi / wbest << " s";
+    std::printf("realised record Welch peak: %.3f rad/s = %.2f s (Tp %.2f s)\n", wbest,
+                2 * kPi / wbest, tp);
 }
 
 TEST(plant_waves, test_jonswap__phases_reproducible_and_seed_dependent)
