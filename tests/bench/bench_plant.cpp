@@ -5,14 +5,12 @@
 // simulated seconds per wall second (target >= 2000x real time).
 #include "hf_bench.h"
 
-#include <cstdio>
-
 #include "hfplant/plant.hpp"
 #include "hfplant/vessel_data.hpp"
 #include "hfplant/waves.hpp"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <ctime>
 #include <cstdio>
@@ -80,7 +78,7 @@ std::unique_ptr<Plant> build(const Ctx &c)
     State s;
     s.psi_rad = std::string(c.vessel) == "rov_ukwial" ? 0.0 : kPi;
     p->set_state(s);
-    // open loop: fixed commands (main propeller ahead against the weather, tunnels idle)
+    // open loop: fixed commands, every shaft at 0.5 rev/s (angles 0)
     std::vector<ThrusterCommand> cmd(p->thruster_count());
     for (std::size_t i = 0; i < cmd.size(); ++i) {
         cmd[i].shaft_rps = 0.5;
@@ -108,6 +106,20 @@ void run(void *ctx, uint32_t i)
     (void)i;
     Ctx &c = *static_cast<Ctx *>(ctx);
     c.plant->step(c.dt);
+    hf_bench_consume(c.plant->state().x_m);
+}
+
+// One call = 3 simulated hours of open loop (21600 steps of the 0.5 s control period) on the
+// plant built in setup(), continuing from where the previous call stopped: ns/call is the wall
+// time of a 3-hour run, so its target 10800 s / 2000 = 5.4e9 ns is the issue's ">= 2000x
+// faster than real time".
+void run_3h(void *ctx, uint32_t i)
+{
+    (void)i;
+    Ctx &c = *static_cast<Ctx *>(ctx);
+    for (int k = 0; k < 21600; ++k) {
+        c.plant->step(0.5);
+    }
     hf_bench_consume(c.plant->state().x_m);
 }
 
@@ -171,11 +183,14 @@ int check_drift(void *ctx, char *note, size_t cap)
 }
 
 Ctx calm{"shuttle_tanker", SecondOrder::None, 0, 0.1, false, nullptr};
+Ctx wf50{"shuttle_tanker", SecondOrder::None, 50, 0.1, true, nullptr};
+Ctx wf100{"shuttle_tanker", SecondOrder::None, 100, 0.1, true, nullptr};
 Ctx nw50{"shuttle_tanker", SecondOrder::Newman, 50, 0.1, true, nullptr};
 Ctx nw100{"shuttle_tanker", SecondOrder::Newman, 100, 0.1, true, nullptr};
 Ctx fu50{"shuttle_tanker", SecondOrder::Full, 50, 0.1, true, nullptr};
 Ctx fu100{"shuttle_tanker", SecondOrder::Full, 100, 0.1, true, nullptr};
 Ctx fu100h{"shuttle_tanker", SecondOrder::Full, 100, 0.05, true, nullptr};
+Ctx run100{"shuttle_tanker", SecondOrder::Full, 100, 0.1, true, nullptr};
 Ctx rov{"rov_ukwial", SecondOrder::None, 0, 0.02, false, nullptr};
 
 // 2000x real time at 0.1 s per step = 50 us per step; at 0.05 s: 25 us.
@@ -187,6 +202,20 @@ const hf_bench_case_t cases[] = {
      check_3h,
      &calm,
      {{NULL, HF_BENCH_TARGET_ABS_MAX, HF_BENCH_METRIC_NS, 50000.0}}},
+    {"plant.tanker.step_wf50",
+     "Env-I waves N = 50, 1st order only (no 2nd-order force), h = 0.1 s",
+     setup,
+     run,
+     check_3h,
+     &wf50,
+     {{"plant.tanker.step_calm", HF_BENCH_TARGET_NONE, HF_BENCH_METRIC_NS, 0}}},
+    {"plant.tanker.step_wf100",
+     "Env-I waves N = 100, 1st order only (no 2nd-order force), h = 0.1 s",
+     setup,
+     run,
+     check_3h,
+     &wf100,
+     {{"plant.tanker.step_calm", HF_BENCH_TARGET_NONE, HF_BENCH_METRIC_NS, 0}}},
     {"plant.tanker.step_newman50",
      "Env-I, 2nd order Newman, N = 50, h = 0.1 s",
      setup,
@@ -223,6 +252,13 @@ const hf_bench_case_t cases[] = {
      check_drift,
      &fu100h,
      {{NULL, HF_BENCH_TARGET_ABS_MAX, HF_BENCH_METRIC_NS, 25000.0}}},
+    {"plant.tanker.run3h_full100",
+     "one call = 3 h open loop, Env-I, full 2nd order N = 100, h = 0.1 s, 0.5 s control period",
+     setup,
+     run_3h,
+     check_3h,
+     &run100,
+     {{NULL, HF_BENCH_TARGET_ABS_MAX, HF_BENCH_METRIC_NS, 10800.0e9 / 2000.0}}},
     {"plant.rov.step",
      "ROV 4 DOF, 0.3 m/s current, RK4 h = 0.02 s",
      setup,
