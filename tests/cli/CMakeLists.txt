@@ -11,7 +11,7 @@ if(TARGET hf-core AND HF_PYTHON)
     set(hf_cli_float "--float")
   endif()
   set(HF_CLI_CASES help usage_errors bad_files describe_matches_reference alloc_walsh_rov
-                   alloc_minpower_tanker alloc_auto_method)
+                   alloc_minpower_tanker alloc_auto_method estimate_rows_and_bad_input)
   foreach(case ${HF_CLI_CASES})
     add_test(NAME test_cli__${case}
              COMMAND ${HF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py
@@ -19,6 +19,13 @@ if(TARGET hf-core AND HF_PYTHON)
                      --src ${PROJECT_SOURCE_DIR} ${hf_cli_float} ${case})
     set_tests_properties(test_cli__${case} PROPERTIES TIMEOUT 300)
   endforeach()
+  # hf-core estimate against an independent numpy LF + WF simulation (issue 3: LF RMS error
+  # <= 30 % of the raw measurement's RMS deviation from the true LF pose).
+  add_test(NAME test_cli__estimate_lf_error_below_30pct
+           COMMAND ${HF_PYTHON} ${PROJECT_SOURCE_DIR}/tests/ref/gen_ekf.py
+                   --hf-core $<TARGET_FILE:hf-core> --emulator "${hf_cli_emu}"
+                   --vessel ${PROJECT_SOURCE_DIR}/config/vessels/shuttle_tanker.toml)
+  set_tests_properties(test_cli__estimate_lf_error_below_30pct PROPERTIES TIMEOUT 600)
 endif()
 
 # Differential test of the TOML parser against tomllib on random mutants (test_toml_diff.py).

@@ -344,6 +344,58 @@ def case_alloc_auto_method():
                       f"{name} auto = {want}: {d['f_N']} vs {e['f_N']}")
 
 
+ESTIMATE_COLS = ("time_s,x_m,y_m,psi_deg,u_m_s,v_m_s,r_deg_s,bias_x_N,bias_y_N,bias_n_Nm,"
+                 "wf_x_m,wf_y_m,wf_psi_deg,std_x_m,std_y_m,std_psi_deg,meas")
+
+
+def run_input(argv, text, expect_rc):
+    cmd = shlex.split(ARGS.emulator) + [ARGS.exe] + list(argv)
+    p = subprocess.run(cmd, input=text, capture_output=True, text=True, timeout=120)
+    if p.returncode != expect_rc:
+        raise AssertionError(f"{' '.join(argv)}: rc {p.returncode}, expected {expect_rc}\n"
+                             f"stdout: {p.stdout[:2000]}\nstderr: {p.stderr[:2000]}")
+    return p
+
+
+def case_estimate_rows_and_bad_input():
+    """hf-core estimate: the documented columns, one output row per input row, missing
+    and NaN measurements predicted through, bad rows / arguments refused with exit 2."""
+    tk = vessel("shuttle_tanker")
+    text = ("time_s,x_m,y_m,psi_deg\n# comment\n0,10,-5,179.9\n0.1,10,-5,-179.9\n"
+            "0.2,nan,-5,180\n0.3,,,\n0.5,10,-5,180\n")
+    p = run_input(["estimate", "--vessel", tk], text, 0)
+    lines = p.stdout.splitlines()
+    check(lines[0] == ESTIMATE_COLS, f"header {lines[0]!r}")
+    rows = [ln.split(",") for ln in lines[1:]]
+    # One output row per input row; the 2 dt gap before 0.5 is predicted through internally.
+    check([r[0] for r in rows] == ["0.000000", "0.100000", "0.200000", "0.300000", "0.500000"],
+          f"one row per input row: {rows}")
+    meas = [r[-1] for r in rows]
+    check(meas == ["init", "fused", "missing", "missing", "fused"], f"meas column {meas}")
+    for r in rows:
+        vals = [float(v) for v in r[1:-1]]
+        check(all(math.isfinite(v) for v in vals), f"finite estimate {r}")
+        check(-180.0 <= vals[2] < 180.0, f"heading wrapped to [-180, 180): {r}")
+    # Across the +-180 deg wrap the LF heading stays near 180, not near 0.
+    check(all(abs(abs(float(r[3])) - 180.0) < 1.0 for r in rows), "wrap handled")
+    # The standard deviation grows while the measurement is missing.
+    check(float(rows[3][13]) > float(rows[1][13]), "covariance grows in the dropout")
+    # Vessel-file noise levels are used unless overridden: a larger --meas-std gives a larger
+    # initial std (the first row's std is meas_std).
+    p2 = run_input(["estimate", "--vessel", tk, "--meas-std", "2,2,1"], text, 0)
+    check(abs(float(p2.stdout.splitlines()[1].split(",")[13]) - 2.0) < 1e-6, "--meas-std used")
+    for bad_text in ("0,1,2,3\n0.1,1,x,3\n", "0,1,2,3\n0.1,1,2,3\n0.05,1,2,3\n",
+                     "0,1,2\n", "0,1,2,3,4\n", "inf,1,2,3\n"):
+        p = run_input(["estimate", "--vessel", tk], bad_text, 2)
+        check(p.stderr.startswith("hf-core estimate: "), f"{bad_text!r}: {p.stderr!r}")
+    for argv in (["estimate"], ["estimate", "--vessel", tk, "--dt", "0"],
+                 ["estimate", "--vessel", tk, "--dt", "nan"],
+                 ["estimate", "--vessel", tk, "--meas-std", "1,2"],
+                 ["estimate", "--vessel", tk, "--wave-std", "1,-2,3"]):
+        run_input(argv, "0,1,2,3\n", 2)
+    run_input(["estimate", "--vessel", "/nonexistent/x.toml"], "0,1,2,3\n", 1)
+
+
 CASES = {k[5:]: v for k, v in globals().items() if k.startswith("case_")}
 
 

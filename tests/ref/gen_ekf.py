@@ -10,10 +10,13 @@ RMS error against the raw measurement's RMS deviation from the true LF pose (iss
 
     gen_ekf.py --hf-core build/host/firmware/app/hf-core --vessel config/vessels/shuttle_tanker.toml
     gen_ekf.py --csv meas.csv            # only write the measurements (with truth columns)
+
+Registered in CTest as test_cli__estimate_lf_error_below_30pct (tests/cli/CMakeLists.txt).
 """
 import argparse
 import csv
 import io
+import shlex
 import subprocess
 import sys
 
@@ -67,6 +70,7 @@ def to_csv(rows):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--hf-core")
+    ap.add_argument("--emulator", default="", help="e.g. 'qemu-aarch64-static -L /' (cross builds)")
     ap.add_argument("--vessel", default="config/vessels/shuttle_tanker.toml")
     ap.add_argument("--csv")
     ap.add_argument("--seconds", type=float, default=3600.0)
@@ -79,7 +83,7 @@ def main():
             f.write(text)
     if not a.hf_core:
         return 0
-    res = subprocess.run([a.hf_core, "estimate", "--vessel", a.vessel, "--dt", str(dt),
+    res = subprocess.run(shlex.split(a.emulator) + [a.hf_core, "estimate", "--vessel", a.vessel, "--dt", str(dt),
                           "--meas-std", "0.3,0.3,0.5", "--wave-std", "0.5,0.5,0.5"],
                          input=text, capture_output=True, text=True, check=True)
     est = list(csv.DictReader(io.StringIO(res.stdout)))
