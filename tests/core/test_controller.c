@@ -540,13 +540,15 @@ static void test_controller__saturation_holds_the_integral(void **state)
     assert_true(L.p.eta[0] > 10.0);
 }
 
-static void test_controller__deterministic_bit_for_bit(void **state)
+/// Two controllers stepped alternately on the same inputs, then one of them reset and replayed:
+/// every output bit for bit equal. ready_late applies from tick 2000 on (a failure).
+static void deterministic_run(const hf_vessel_t *vp, hf_real_t dt, const hf_real_t sp[3],
+                              hf_mask_t ready_late)
 {
-    (void)state;
     static hf_controller_t a, b;
-    const hf_vessel_t v = rov();
+    const hf_vessel_t v = *vp;
     hf_controller_config_t cfg;
-    assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.05)), HF_OK);
+    assert_int_equal(hf_controller_config_default(&cfg, &v, dt), HF_OK);
     assert_int_equal(hf_controller_init(&a, &v, &cfg), HF_OK);
     assert_int_equal(hf_controller_init(&b, &v, &cfg), HF_OK);
     static hf_real_t first[4000][8];
@@ -555,7 +557,6 @@ static void test_controller__deterministic_bit_for_bit(void **state)
         if (pass == 1) {
             hf_controller_reset(&a); /* a reset controller replays the same run */
         }
-        const hf_real_t sp[3] = {HF_R(3.0), HF_R(-2.0), HF_R(1.0)};
         assert_int_equal(hf_controller_set_point(&a, sp), HF_OK);
         if (pass == 0) {
             assert_int_equal(hf_controller_set_point(&b, sp), HF_OK);
@@ -569,7 +570,7 @@ static void test_controller__deterministic_bit_for_bit(void **state)
             in.z_valid = (k % 17) != 3;
             in.depth_m = (hf_real_t)(1.0 + 0.05 * nrand());
             in.depth_valid = true;
-            in.ready = (k > 2000) ? 0x3B : 0x3F;
+            in.ready = (k > 2000) ? ready_late : 0x3F;
             hf_controller_output_t oa, ob;
             hf_controller_step(&a, &in, &oa);
             hf_real_t row[8];
@@ -598,7 +599,22 @@ static void test_controller__deterministic_bit_for_bit(void **state)
         }
     }
     /* The run did something: thrust was commanded. */
-    assert_true(fabs((double)first[3999][0]) + fabs((double)first[3999][1]) > 0.0);
+    assert_true(fabs((double)first[3999][0]) + fabs((double)first[3999][1]) +
+                    fabs((double)first[3999][3]) + fabs((double)first[3999][5]) >
+                0.0);
+}
+
+static void test_controller__deterministic_bit_for_bit(void **state)
+{
+    (void)state;
+    /* ROV (Walsh, depth loop), thruster 3 failing; tanker (minimum power), power group 1
+     * (No.1 + No.3) failing. */
+    const hf_vessel_t r = rov();
+    const hf_real_t sp_r[3] = {HF_R(3.0), HF_R(-2.0), HF_R(1.0)};
+    deterministic_run(&r, HF_R(0.05), sp_r, 0x3B);
+    const hf_vessel_t t = tanker();
+    const hf_real_t sp_t[3] = {HF_R(130.0), HF_R(8.0), HF_R(0.05)};
+    deterministic_run(&t, HF_R(0.1), sp_t, 0x3A);
 }
 
 static void test_controller__garbage_inputs_never_give_bad_commands(void **state)
