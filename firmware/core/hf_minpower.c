@@ -1659,28 +1659,34 @@ void hf_minpower_solve_eq(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_m
     if (self == NULL || out == NULL) {
         return;
     }
-    zero_out(self, out);
+    out->m = self->T.m;
     out->flags = 0;
     out->iterations = 0;
     out->passes = 0;
     if (tau == NULL || !tau_finite(tau)) {
+        zero_out(self, out);
         out->flags = HF_MP_FLAG_BAD_INPUT;
         return;
     }
     ensure_factors(self, ready_mask);
     hf_real_t tn[HF_DOF];
     to_norm(self, tau, tn);
+    const hf_real_t fr = self->f_ref;
+    hf_real_t cost = HF_R(0.0);
     for (uint32_t j = 0; j < self->T.m; ++j) {
-        out->f[j] = self->f_ref * (self->pinv[j][0] * tn[0] + self->pinv[j][1] * tn[1] +
-                                   self->pinv[j][2] * tn[2]);
+        /* failed columns: their rows of pinv are zero, so is f */
+        const hf_real_t v =
+            self->pinv[j][0] * tn[0] + self->pinv[j][1] * tn[1] + self->pinv[j][2] * tn[2];
+        out->f[j] = fr * v;
+        cost += v * v * self->wc[j];
     }
     if (self->rank < HF_DOF) {
         out->flags |= HF_MP_FLAG_UNDERACTUATED;
     }
     out->iterations = 1;
     out->passes = 1;
-    apply_T(self, out->f, out->tau_achieved);
-    out->cost = hf_minpower_cost(self, out->f);
+    apply_T(self, out->f, out->tau_achieved); /* T f: differs from tau when rank < 3 */
+    out->cost = cost;
 }
 
 void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
