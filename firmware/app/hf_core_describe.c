@@ -6,6 +6,7 @@
 
 #include "hf_core_cmds.h"
 #include "hf_core_json.h"
+#include "hf_ekf.h"
 #include "hf_geometry.h"
 #include "hf_vessel_load.h"
 #include "hf_walsh.h"
@@ -274,6 +275,8 @@ static void json_describe(const char *path, const hf_vessel_t *v, const hf_cfgma
     hf_json_num_array(&j, a, 3);
     hf_json_key(&j, "ti_s");
     hf_json_num(&j, (double)v->gains.ti_s);
+    hf_json_key(&j, "bias_feedforward");
+    hf_json_bool(&j, v->bias_feedforward);
     hf_json_end_object(&j);
 
     hf_json_key(&j, "guidance");
@@ -294,6 +297,19 @@ static void json_describe(const char *path, const hf_vessel_t *v, const hf_cfgma
     hf_json_num(&j, (double)v->wave_peak_period_s);
     hf_json_key(&j, "wave_damping");
     hf_json_num(&j, (double)v->wave_damping);
+    /* The noise levels the EKF uses: the vessel file's, else hf_ekf_config_default's. */
+    hf_ekf_config_t ec;
+    (void)hf_ekf_config_default(&ec, v, HF_R(0.1));
+    for (int k = 0; k < 3; ++k) {
+        a[k] = (double)ec.meas_std[k];
+    }
+    hf_json_key(&j, "meas_std");
+    hf_json_num_array(&j, a, 3);
+    for (int k = 0; k < 3; ++k) {
+        a[k] = (double)ec.wave_std[k];
+    }
+    hf_json_key(&j, "wave_std");
+    hf_json_num_array(&j, a, 3);
     hf_json_end_object(&j);
 
     hf_json_key(&j, "depth");

@@ -11,7 +11,8 @@ if(TARGET hf-core AND HF_PYTHON)
     set(hf_cli_float "--float")
   endif()
   set(HF_CLI_CASES help usage_errors bad_files describe_matches_reference alloc_walsh_rov
-                   alloc_minpower_tanker alloc_auto_method estimate_rows_and_bad_input)
+                   alloc_minpower_tanker alloc_auto_method estimate_rows_and_bad_input
+                   describe_noise_levels)
   foreach(case ${HF_CLI_CASES})
     add_test(NAME test_cli__${case}
              COMMAND ${HF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py

@@ -344,6 +344,48 @@ def case_alloc_auto_method():
                       f"{name} auto = {want}: {d['f_N']} vs {e['f_N']}")
 
 
+def case_describe_noise_levels():
+    """describe shows the EKF noise levels in use: the defaults (docs/ekf.md) without the
+    optional keys, the file's values (deg -> rad) with them, and bias_feedforward."""
+    import tempfile
+    d = json.loads(run("describe", "--vessel", vessel("shuttle_tanker"), "--json",
+                       expect_rc=0).stdout)
+    rt = 1e-6
+    check(rel_close(d["estimator"]["meas_std"], [0.3, 0.3, math.radians(0.5)], rt, 1.0),
+          f"default meas_std {d['estimator']}")
+    check(rel_close(d["estimator"]["wave_std"], [0.5, 0.5, math.radians(0.5)], rt, 1.0),
+          f"default wave_std {d['estimator']}")
+    check(d["control"]["bias_feedforward"] is False, "bias_feedforward default false")
+    d = json.loads(run("describe", "--vessel", vessel("rov_ukwial"), "--json",
+                       expect_rc=0).stdout)
+    check(rel_close(d["estimator"]["wave_std"], [0.05, 0.05, math.radians(0.2)], rt, 1.0),
+          f"submerged default wave_std {d['estimator']}")
+    with open(vessel("shuttle_tanker")) as fh:
+        text = fh.read()
+    text = text.replace("\nwave_damping = ", "\nmeas_std = [1.5, 2.5, 0.75]\nwave_std = [0.25, 0.5, 1.0]"
+                        "\nwave_damping = ", 1)
+    text = text.replace("\nti_s = ", "\nbias_feedforward = true\nti_s = ", 1)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "tanker_noise.toml")
+        with open(path, "w") as fh:
+            fh.write(text)
+        d = json.loads(run("describe", "--vessel", path, "--json", expect_rc=0).stdout)
+        check(rel_close(d["estimator"]["meas_std"], [1.5, 2.5, math.radians(0.75)], rt, 1.0),
+              f"file meas_std {d['estimator']}")
+        check(rel_close(d["estimator"]["wave_std"], [0.25, 0.5, math.radians(1.0)], rt, 1.0),
+              f"file wave_std {d['estimator']}")
+        check(d["control"]["bias_feedforward"] is True, "bias_feedforward from the file")
+        # hf-core estimate starts from the file's meas_std (first row's std = meas_std).
+        p = run_input(["estimate", "--vessel", path, "--dt", "0.1"], "0,1,2,3\n", 0)
+        first = p.stdout.splitlines()[1].split(",")
+        check(abs(float(first[13]) - 1.5) < 1e-5 and abs(float(first[14]) - 2.5) < 1e-5,
+              f"estimate uses the file's meas_std: {first}")
+        with open(path, "w") as fh:
+            fh.write(text.replace("meas_std = [1.5, 2.5, 0.75]", "meas_std = [1.5, 0, 0.75]"))
+        p = run("describe", "--vessel", path, "--json", expect_rc=1)
+        check("estimator.meas_std: element 1 must be > 0" in p.stderr, p.stderr)
+
+
 ESTIMATE_COLS = ("time_s,x_m,y_m,psi_deg,u_m_s,v_m_s,r_deg_s,bias_x_N,bias_y_N,bias_n_Nm,"
                  "wf_x_m,wf_y_m,wf_psi_deg,std_x_m,std_y_m,std_psi_deg,meas")
 
