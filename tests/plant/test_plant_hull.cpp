@@ -124,9 +124,12 @@ TEST(plant_hull, test_free_decay__tanker_energy_never_increases)
 {
     std::mt19937_64 g(3);
     std::uniform_real_distribution<double> uu(-2.0, 2.0), rr(-0.01, 0.01);
-    for (int k = 0; k < 8; ++k) {
+    // cases 8..11 start at 1 % of the speeds, where the linear D(0) dominates the quadratic
+    // loads (an energy source there would hide behind the quadratic drag at full speed)
+    for (int k = 0; k < 12; ++k) {
+        const double a = k < 8 ? 1.0 : 0.01;
         Plant p = make(tanker_data(), Environment(), 0.5);
-        set(p, 0, 0, 0.3 * k, uu(g), 0.5 * uu(g), rr(g));
+        set(p, 0, 0, 0.3 * k, a * uu(g), 0.5 * a * uu(g), a * rr(g));
         double e0 = energy(p), e = e0, worst = -1.0;
         for (int i = 0; i < 4000; ++i) {
             p.step(0.5);
@@ -135,7 +138,9 @@ TEST(plant_hull, test_free_decay__tanker_energy_never_increases)
             worst = std::max(worst, (en - e) / e);
             e = en;
         }
-        EXPECT_LT(e, 0.05 * e0);
+        // at full speed the quadratic loads take 95 % in 2000 s; slow, the linear time
+        // constant is 4.7e4 s
+        EXPECT_LT(e, (k < 8 ? 0.05 : 0.98) * e0);
         std::printf("tanker free decay case %d: E0 %.3e J, E(2000 s)/E0 %.2e, largest step "
                     "change dE/E %+.2e\n",
                     k, e0, e / e0, worst);
@@ -144,26 +149,37 @@ TEST(plant_hull, test_free_decay__tanker_energy_never_increases)
 
 TEST(plant_hull, test_free_decay__rov_energy_never_increases)
 {
-    std::mt19937_64 g(4);
-    std::uniform_real_distribution<double> uu(-1.2, 1.2), rr(-1.0, 1.0);
-    for (int k = 0; k < 8; ++k) {
-        Plant p = make(rov_data(), Environment(), 0.02);
-        set(p, 0, 0, 0.0, uu(g), 0.5 * uu(g), rr(g), 0.3 * uu(g));
-        const double e0 = energy(p);
-        double e = e0, worst = -1e300;
-        for (int i = 0; i < 2000; ++i) {
-            p.step(0.02);
-            const double en = energy(p);
-            ASSERT_LE(en, e + 1e-12 * (std::fabs(e) + 1.0)) << "case " << k << " step " << i;
-            worst = std::max(worst, en - e);
-            e = en;
+    // Twice: with the file's net buoyancy (its potential is part of the energy) and with zero
+    // buoyancy. Without the second pass and the slow starts a small energy source in one DOF
+    // (e.g. a wrong-signed linear yaw damping) hides behind the work of the buoyancy while the
+    // ROV rises at its terminal heave speed, or behind the quadratic damping at high speed.
+    for (const double buoyancy_N : {rov_data().rov.net_buoyancy_N, 0.0}) {
+        VesselData d = rov_data();
+        d.rov.net_buoyancy_N = buoyancy_N;
+        std::mt19937_64 g(4);
+        std::uniform_real_distribution<double> uu(-1.2, 1.2), rr(-1.0, 1.0);
+        for (int k = 0; k < 8; ++k) {
+            Plant p = make(d, Environment(), 0.02);
+            // cases 4..7 start slow, where the linear damping dominates the quadratic one
+            const double a = k < 4 ? 1.0 : 0.01;
+            set(p, 0, 0, 0.0, a * uu(g), 0.5 * a * uu(g), a * rr(g), 0.3 * a * uu(g));
+            const double e0 = energy(p);
+            double e = e0, worst = -1e300;
+            for (int i = 0; i < 2000; ++i) {
+                p.step(0.02);
+                const double en = energy(p);
+                ASSERT_LE(en, e + 1e-12 * (std::fabs(e) + 1.0))
+                    << "buoyancy " << buoyancy_N << " N, case " << k << " step " << i;
+                worst = std::max(worst, en - e);
+                e = en;
+            }
+            std::printf("rov free decay, net buoyancy %.0f N, case %d: E0 %.3f J, E(40 s) %.3e J, "
+                        "largest step change dE %+.2e J\n",
+                        buoyancy_N, k, e0, e, worst);
+            // the kinetic part has decayed; with buoyancy the ROV keeps rising at its terminal
+            // heave speed, so the total keeps falling
+            EXPECT_LT(e, 0.5 * e0);
         }
-        std::printf("rov free decay case %d: E0 %.3f J, E(40 s) %.3f J, largest step change "
-                    "dE %+.2e J\n",
-                    k, e0, e, worst);
-        // the kinetic part has decayed; the buoyancy keeps lifting it at its terminal heave
-        // speed, so the total keeps falling
-        EXPECT_LT(e, 0.5 * e0);
     }
 }
 
@@ -470,6 +486,9 @@ TEST(plant_hull, test_rov__top_speeds_match_seed_surge_1_2_sway_0_6)
             EXPECT_NEAR(s.u_m_s, 0.0, 1e-6);
         }
         EXPECT_NEAR(s.r_rad_s, 0.0, 1e-9);
+        std::printf("rov full %s force %.1f N, after 30 s: u %.4f m/s, v %.4f m/s (seed %s)\n",
+                    axis == 0 ? "surge" : "sway", f, s.u_m_s, s.v_m_s,
+                    axis == 0 ? "1.2 surge" : "0.6 sway");
     }
 }
 
