@@ -251,7 +251,7 @@ class RunnerImpl
                 }
             }
             if (opt_.lockstep) {
-                plant_.set_thruster_commands(cmd_, n_);
+                apply_command();
                 plant_.step(period_);
             } else {
                 advance_real_time(wall0, k, substeps);
@@ -596,6 +596,7 @@ class RunnerImpl
         }
         st_.cmds_used++;
         no_command_ = false;
+        cmd_new_ = true;
     }
 
     static void command_cb(const lcm::ReceiveBuffer *, const std::string &,
@@ -706,6 +707,17 @@ class RunnerImpl
             cmd_[i].angle_rad = cur && !cur->angle_rad.empty() ? cur->angle_rad[i] : 0.0;
             cmd_[i].enabled = true;
         }
+        cmd_new_ = true;
+    }
+
+    // Give the plant the command set points only when they changed: a held command is not
+    // re-sent, so one NaN command counts as one bad set point, not one per period / sub-step.
+    void apply_command()
+    {
+        if (cmd_new_) {
+            plant_.set_thruster_commands(cmd_, n_);
+            cmd_new_ = false;
+        }
     }
 
     // Real time: sub-steps of dt paced by the monotonic clock; commands arriving meanwhile
@@ -716,7 +728,7 @@ class RunnerImpl
         for (int64_t j = 0; j < substeps && !g_stop; ++j) {
             const double t_sub = static_cast<double>(k * substeps + j) * dt_;
             apply_due_faults(t_sub);
-            plant_.set_thruster_commands(cmd_, n_);
+            apply_command();
             plant_.step(dt_);
             const double deadline = wall0 + static_cast<double>(k * substeps + j + 1) * dt_;
             handle_until(deadline, [] { return false; });
@@ -746,6 +758,7 @@ class RunnerImpl
     bool no_command_ = false;
     bool got_reply_ = false;
     bool got_any_ = false;
+    bool cmd_new_ = true; // cmd_ not yet given to the plant
     int consecutive_missed_ = 0;
     int64_t seq_ = 0;
     double period_ = 0.5, dt_ = 0.05, duration_ = 0.0, timeout_ = 1.0;

@@ -210,6 +210,8 @@ def case_realtime_closed_loop(plant, ck, argv):
     ck(got == ("10", "1", "1"), f"used 10, missed 1, late 1: got {got}")
     ck("real time: no HF_CMD during the 0.500 s after measurement seq 5" in p.stderr,
        "the missed period is reported")
+    # the one NaN command is counted once, not once per 0.1 s sub-step while it is held
+    ck("bad set points    1 (NaN/inf" in s, "the NaN set point is counted once in real time")
     ck(rep.get("sim_time_ok") == "1", "sim_time_us = seq * 0.5 s")
     ck(rep.get("feedback_failed_thr1") == "1", "LCM fault applied in real time")
     ck(len(rows) == 11, "11 CSV rows")
