@@ -28,6 +28,11 @@
 #define MP_SEP_TOL   HF_R(1e-8)
 #endif
 #define MP_NEWTON_LS 30U ///< Armijo halvings per dual Newton step
+#if HF_REAL_IS_FLOAT
+#define MP_G_TOL HF_R(1e-5) ///< relative rounding of the dual value g
+#else
+#define MP_G_TOL HF_R(1e-12)
+#endif
 /// Below this normalised magnitude a virtual azimuth's angle is meaningless (in the cone).
 #define MP_TINY HF_R(1e-9)
 /// Components of a null-space normal smaller than this are taken as zero (under-actuation).
@@ -1110,9 +1115,10 @@ static bool dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool
             const hf_real_t yt[HF_DOF] = {y[0] + t * d[0], y[1] + t * d[1], y[2] + t * d[2]};
             dual_eval(self, yt, astern, trial);
             /* Armijo on the dual value; near the optimum the increase (~ |r|^2) is below the
-             * rounding of g, so a step that halves the residual is accepted as well. */
+             * rounding of g, so a step that halves the residual is accepted as well, provided g
+             * did not drop by more than its rounding (else the iteration can cycle). */
             bool ok = trial->g >= cur->g + HF_R(1e-4) * t * slope;
-            if (!ok) {
+            if (!ok && trial->g >= cur->g - MP_G_TOL * (HF_R(1.0) + hf_fabs(cur->g))) {
                 const hf_real_t rt[HF_DOF] = {tau_n[0] - trial->tf[0], tau_n[1] - trial->tf[1],
                                               tau_n[2] - trial->tf[2]};
                 ok = inf_norm3(rt) <= HF_R(0.5) * rn;
@@ -1299,7 +1305,7 @@ static void fast_output(hf_minpower_t *self, uint32_t flags, uint32_t iters,
  * out of the cone (the wish lies beyond that limit). In the astern half-plane the shaft axis is
  * the other candidate (astern along -x only) and the cheaper one is kept, as in the general
  * path. Writes fv and returns the cost, or a negative value when M' is singular. */
-static hf_real_t ray_solve(hf_minpower_t *self, uint32_t i, const hf_real_t ray[2],
+static hf_real_t ray_solve(hf_minpower_t *self, uint32_t i, hf_real_t ray0, hf_real_t ray1,
                            const hf_real_t y0[HF_DOF], hf_real_t *val, hf_real_t *cross,
                            uint32_t *nviol)
 {
@@ -1307,9 +1313,8 @@ static hf_real_t ray_solve(hf_minpower_t *self, uint32_t i, const hf_real_t ray[
     const hf_real_t *cx = self->coln[jm];
     const hf_real_t *cy = self->coln[jm + 1U];
     const hf_real_t w = self->winv[i];
-    const hf_real_t cb[HF_DOF] = {-ray[1] * cx[0] + ray[0] * cy[0],
-                                  -ray[1] * cx[1] + ray[0] * cy[1],
-                                  -ray[1] * cx[2] + ray[0] * cy[2]};
+    const hf_real_t cb[HF_DOF] = {-ray1 * cx[0] + ray0 * cy[0], -ray1 * cx[1] + ray0 * cy[1],
+                                  -ray1 * cx[2] + ray0 * cy[2]};
     hf_real_t u[HF_DOF];
     hf_mat3_vec(&self->minv, cb, u);
     const hf_real_t den = HF_R(1.0) - w * (cb[0] * u[0] + cb[1] * u[1] + cb[2] * u[2]);
@@ -1341,10 +1346,10 @@ static hf_real_t ray_solve(hf_minpower_t *self, uint32_t i, const hf_real_t ray[
         self->fv[j + 1U] = v1;
         if (t == i) {
             /* Main propeller: thrust along the ray (v0, v1 are its wish). */
-            *val = v0 * ray[0] + v1 * ray[1];
-            *cross = -v0 * ray[1] + v1 * ray[0];
-            self->fv[j] = *val * ray[0];
-            self->fv[j + 1U] = *val * ray[1];
+            *val = v0 * ray0 + v1 * ray1;
+            *cross = -v0 * ray1 + v1 * ray0;
+            self->fv[j] = *val * ray0;
+            self->fv[j + 1U] = *val * ray1;
             cost += *val * *val * self->wi[t];
             continue;
         }
@@ -1377,14 +1382,15 @@ static bool fast_rudder(hf_minpower_t *self, const hf_real_t tau[HF_DOF],
     hf_real_t cross;
     bool astern = false;
     uint32_t nv = 0;
-    hf_real_t cost = ray_solve(self, i, self->blim[i][side], y0, &val, &cross, &nv);
+    hf_real_t cost =
+        ray_solve(self, i, self->blim[i][side][0], self->blim[i][side][1], y0, &val, &cross, &nv);
     if (u < HF_R(0.0)) {
         /* Astern half-plane: also the shaft axis; keep the cheaper (ties go astern). */
-        const hf_real_t shaft[2] = {self->cdir[i], self->sdir[i]};
         hf_real_t val_a;
         hf_real_t cross_a;
         uint32_t nv_a = 0;
-        const hf_real_t cost_a = ray_solve(self, i, shaft, y0, &val_a, &cross_a, &nv_a);
+        const hf_real_t cost_a =
+            ray_solve(self, i, self->cdir[i], self->sdir[i], y0, &val_a, &cross_a, &nv_a);
         if (cost_a < HF_R(0.0)) {
             return false;
         }
@@ -1394,7 +1400,8 @@ static bool fast_rudder(hf_minpower_t *self, const hf_real_t tau[HF_DOF],
             val = val_a;
             nv = nv_a;
         } else {
-            cost = ray_solve(self, i, self->blim[i][side], y0, &val, &cross, &nv);
+            cost = ray_solve(self, i, self->blim[i][side][0], self->blim[i][side][1], y0, &val,
+                             &cross, &nv);
         }
     }
     if (cost < HF_R(0.0)) {

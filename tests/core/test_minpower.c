@@ -750,6 +750,77 @@ static void test_minpower__fast_path_equals_general_path(void **state)
     assert_true(worst_rud <= tol);
 }
 
+/* Random demands and masks: the fast paths never give a worse answer than the general path.
+ * Whenever both meet tau, the fast cost is at most the general one (+1e-8 relative in double,
+ * 1e-4 in float), and in double they agree to that (both are the optimum of the same convex
+ * piece); the fast result keeps every limit, and a demand the general path meets is met by
+ * the default path too. */
+static void test_minpower__fast_path_agrees_with_general_path_on_random_demands(void **state)
+{
+    (void)state;
+    hf_vessel_t v;
+    static hf_minpower_t fast;
+    static hf_minpower_t gen;
+    hf_minpower_output_t of;
+    hf_minpower_output_t og;
+    tanker(&v);
+    hf_minpower_config_t cfg;
+    hf_minpower_config_default(&cfg);
+    assert_int_equal(hf_minpower_init(&fast, &v, &cfg), HF_OK);
+    cfg.general_only = true;
+    assert_int_equal(hf_minpower_init(&gen, &v, &cfg), HF_OK);
+    const double tol = HF_REAL_IS_FLOAT ? 1e-4 : 1e-8;
+    double worst = 0.0;
+    uint32_t n_both = 0;
+    uint32_t n_gen_worse = 0;
+    for (uint32_t k = 0; k < 4000; ++k) {
+        const double sc = (k & 1U) != 0U ? 1.0 : 0.5;
+        const hf_real_t tau[3] = {(hf_real_t)((2.0 * urand() - 1.0) * 2.0e6 * sc),
+                                  (hf_real_t)((2.0 * urand() - 1.0) * 1.2e6 * sc),
+                                  (hf_real_t)((2.0 * urand() - 1.0) * 1.6e8 * sc)};
+        hf_mask_t ready = 0x3FU;
+        if ((k & 7U) == 7U) {
+            ready = (hf_mask_t)(urand() * 64.0) & 0x3FU;
+        }
+        hf_minpower_step(&fast, tau, ready, &of);
+        hf_minpower_step(&gen, tau, ready, &og);
+        char why[128] = "";
+        if (!limits_ok(&v, &fast.T, of.f, ready, why, sizeof why)) {
+            printf("  case %u mask 0x%x: %s\n", k, ready, why);
+            fail();
+        }
+        const bool met_f = (of.flags & HF_MP_FLAG_INFEASIBLE) == 0U;
+        const bool met_g = (og.flags & HF_MP_FLAG_INFEASIBLE) == 0U;
+        if (met_g) {
+            assert_true(met_f);
+        }
+        if (met_f && met_g) {
+            assert_true(residual(&fast, of.f, tau) < TOL_TAU);
+            /* fast minus general: > 0 would mean the fast path is worse */
+            const double d = ((double)of.cost - (double)og.cost) / fmax((double)og.cost, 1e-3);
+            if (fabs(d) > tol) {
+                printf("  case %u mask 0x%x tau %.17g %.17g %.17g: cost fast %.9g general %.9g "
+                       "(flags %x %x, it %u %u)\n",
+                       k, ready, (double)tau[0], (double)tau[1], (double)tau[2], (double)of.cost,
+                       (double)og.cost, of.flags, og.flags, of.iterations, og.iterations);
+            }
+            worst = d > worst ? d : worst;
+            if (-d > tol) {
+                ++n_gen_worse;
+            }
+            ++n_both;
+        }
+    }
+    printf("  4000 random demands: %u met by both paths, fast path worse by at most %.1e, "
+           "general path worse by > %.0e in %u\n",
+           n_both, worst, tol, n_gen_worse);
+    assert_true(n_both > 1000);
+    assert_true(worst <= tol);
+    /* The general path's Newton polish reaches the same optimum except, in float, where its
+     * warm start can stall above the tolerance (then the active-set result is kept). */
+    assert_true(n_gen_worse <= (HF_REAL_IS_FLOAT ? 4U : 0U));
+}
+
 /* An absurd demand (1e12 N, far beyond any capacity) must give the same saturated answer as a
  * merely too-large one: the yielding axis is searched relative to the capacity, not to the
  * demand (a bisection on [0, 1e12] at 2^-12 resolution would otherwise return zero thrust). */
@@ -847,6 +918,7 @@ int main(void)
         cmocka_unit_test(test_minpower__absurd_demand_gives_capacity_not_zero),
         cmocka_unit_test(test_minpower__saturated_demands_reach_the_slsqp_optimum),
         cmocka_unit_test(test_minpower__fast_path_equals_general_path),
+        cmocka_unit_test(test_minpower__fast_path_agrees_with_general_path_on_random_demands),
         cmocka_unit_test(test_minpower__underactuated_tunnels_only_keep_yaw_and_sway),
         cmocka_unit_test(test_minpower__init_rejects_bad_configuration),
     };
