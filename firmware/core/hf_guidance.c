@@ -28,6 +28,7 @@ hf_status_t hf_guid_config_default(hf_guid_config_t *cfg, const hf_vessel_t *ves
                             ? bounded_omega(vessel->gains.kp[j], vessel->mass_diag[j],
                                             cfg->a_max[j], cfg->v_max[j])
                             : HF_R(0.0);
+        cfg->jerk_max[j] = HF_R(4.0) * cfg->omega[j] * cfg->a_max[j];
     }
     cfg->depth_v_max =
         vessel->depth.max_speed_m_s > HF_R(0.0) ? vessel->depth.max_speed_m_s : HF_R(0.3);
@@ -72,6 +73,12 @@ hf_status_t hf_guid_init(hf_guid_t *self, const hf_guid_config_t *cfg)
             if (!pos(v[k])) {
                 return HF_E_RANGE;
             }
+        }
+        if (!hf_isfinite(cfg->jerk_max[j])) {
+            return HF_E_ARG;
+        }
+        if (cfg->jerk_max[j] < HF_R(0.0)) {
+            return HF_E_RANGE;
         }
     }
     self->cfg = *cfg;
@@ -246,6 +253,13 @@ static void refmodel_step(hf_guid_t *self)
         a[j] = c->omega[j] * c->omega[j] * e - HF_R(2.0) * c->zeta[j] * c->omega[j] * self->v_r[j];
     }
     clamp_body(a, cs, sn, c->a_max);
+    /* Jerk limit: the acceleration ramps (no step of the feed-forward M a_d at a jump). */
+    for (unsigned j = 0; j < HF_DOF; ++j) {
+        if (c->jerk_max[j] > HF_R(0.0)) {
+            const hf_real_t da = c->jerk_max[j] * dt;
+            a[j] = hf_clamp(a[j], self->a_r[j] - da, self->a_r[j] + da);
+        }
+    }
     for (unsigned j = 0; j < HF_DOF; ++j) {
         self->v_r[j] += a[j] * dt;
     }

@@ -6,8 +6,9 @@
 ///    jumps go through a rate-limited 2nd-order reference model per axis,
 ///        a = w^2 (target - eta_r) - 2 zeta w v_r,
 ///    with the acceleration and velocity clamped in the body frame of the reference heading to
-///    the vessel's max_accel / max_speed, so a jump never reaches the PD as a step (no thrust
-///    spike).
+///    the vessel's max_accel / max_speed, and the acceleration's rate of change clamped to
+///    jerk_max (so the feed-forward M a_d ramps too): a jump never reaches the demand as a
+///    step (no thrust spike).
 ///  - TRACK (ROV track keeping, seed 000): waypoints (x, y, psi, z). Leg k runs in a straight
 ///    line from where the previous leg ended (the start: the reference pose when the track is
 ///    set) to waypoint k, at waypoint k's heading. The heading changes at the waypoints: at the
@@ -53,6 +54,11 @@ typedef struct {
     hf_real_t depth_omega;        ///< rad/s (> 0)
     hf_real_t accept_radius_m;    ///< waypoint acceptance radius, m (> 0)
     hf_real_t accept_heading_rad; ///< heading acceptance at a waypoint, rad (> 0)
+    /// Jerk limit of the DP reference model per earth-frame axis: m/s^3, m/s^3, rad/s^3
+    /// (>= 0; 0 = none). The reference acceleration (the feed-forward M a_d) then ramps instead
+    /// of stepping when a set point jumps. Default 10 omega a_max: a_max is reached in
+    /// 0.1 / omega, a tenth of the model's time constant.
+    hf_real_t jerk_max[HF_DOF];
 } hf_guid_config_t;
 
 /// Mode.
@@ -106,12 +112,13 @@ typedef struct {
 /// min(sqrt(kp/m) (the closed loop's bandwidth), 2 a_max / v_max (so the model can brake
 /// within a_max from v_max)); zeta 1; depth limits from depth.max_speed_m_s (0.3 m/s if 0),
 /// depth_a_max = 0.1 m/s^2, depth_omega from the depth loop (sqrt(kp/m)) likewise bounded;
-/// accept_radius 0.5 m (1 % of the length if larger), accept_heading 5 deg. HF_E_ARG on NULL.
+/// accept_radius 0.5 m (1 % of the length if larger), accept_heading 5 deg, jerk_max
+/// 10 omega a_max per axis. HF_E_ARG on NULL.
 hf_status_t hf_guid_config_default(hf_guid_config_t *cfg, const hf_vessel_t *vessel,
                                    hf_real_t dt_s);
 
-/// Validate (HF_E_ARG: NULL or non-finite; HF_E_RANGE: a value <= 0) and copy; DP mode with
-/// the reference at the origin until hf_guid_reset.
+/// Validate (HF_E_ARG: NULL or non-finite; HF_E_RANGE: a value <= 0, a jerk_max < 0) and copy; DP
+/// mode with the reference at the origin until hf_guid_reset.
 hf_status_t hf_guid_init(hf_guid_t *self, const hf_guid_config_t *cfg);
 
 /// Start the reference at rest at the given pose and depth, DP mode, set point = that pose.

@@ -703,6 +703,74 @@ static void test_controller__zero_commands_until_first_measurement(void **state)
     assert_true((double)o.st.ref.eta_d[1] > 0.0);
 }
 
+/// A DP set-point jump goes through the guidance's rate- and jerk-limited reference model: the
+/// demand (PID + feed-forward) changes per tick by a small fraction of the raw PD step
+/// kp * jump, and the BLS arrives at the new set point without overshoot. (Without the jerk
+/// limit the feed-forward M a_d stepped by 1.02e6 N in one tick here.)
+static void test_controller__dp_set_point_jump_gives_no_thrust_spike(void **state)
+{
+    (void)state;
+    static hf_controller_t ctl;
+    const hf_vessel_t v = tanker();
+    hf_controller_config_t cfg;
+    assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
+    assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
+    rng_s = 99;
+    loop_t L = {&v,
+                &ctl,
+                {{0, 0, 0}, {0, 0, 0}, 0, 0, {0, 0, 0}, {0, 0}, 0},
+                0.1,
+                {0.05, 0.05, 0.05 * DEG},
+                {0.0, 0.0, 0.0},
+                2.0 * PI_D / 8.64,
+                0.0,
+                0x3F};
+    const hf_real_t sp0[3] = {HF_R(120.0), HF_R(0.0), HF_R(0.0)};
+    assert_int_equal(hf_controller_set_point(&ctl, sp0), HF_OK);
+    hf_controller_output_t o, prev;
+    double jitter[3] = {0, 0, 0}, step[3] = {0, 0, 0};
+    prev = loop_tick(&L);
+    for (long k = 1; k < 6000; ++k) { /* 600 s on station */
+        o = loop_tick(&L);
+        if (k > 3000) {
+            for (int j = 0; j < 3; ++j) {
+                jitter[j] = fmax(jitter[j],
+                                 fabs((double)o.st.tau_demand[j] - (double)prev.st.tau_demand[j]));
+            }
+        }
+        prev = o;
+    }
+    /* 20 m ahead, 10 m to starboard (earth frame; the tanker heads north). */
+    const hf_real_t sp1[3] = {HF_R(140.0), HF_R(10.0), HF_R(0.0)};
+    assert_int_equal(hf_controller_set_point(&ctl, sp1), HF_OK);
+    double max_over = 0.0;
+    const double spd[2] = {140.0, 10.0};
+    for (long k = 0; k < 30000; ++k) { /* 3000 s */
+        o = loop_tick(&L);
+        for (int j = 0; j < 3; ++j) {
+            step[j] =
+                fmax(step[j], fabs((double)o.st.tau_demand[j] - (double)prev.st.tau_demand[j]));
+        }
+        max_over = fmax(max_over, L.p.eta[0] + 120.0 * cos(L.p.eta[2]) - spd[0]);
+        prev = o;
+    }
+    const double raw[2] = {(double)v.gains.kp[0] * 20.0, (double)v.gains.kp[1] * 10.0};
+    const double e_end = bls_error(&L, spd);
+    printf("DP set-point jump 20 m / 10 m: largest per-tick demand change surge %.3g N (raw PD "
+           "step %.3g N, on-station jitter %.3g N), sway %.3g N (raw %.3g N, jitter %.3g N); "
+           "surge overshoot %.2f m; BLS error after 3000 s %.2f m\n",
+           step[0], raw[0], jitter[0], step[1], raw[1], jitter[1], max_over, e_end);
+    for (int j = 0; j < 2; ++j) {
+        /* No spike: 50x below the raw PD step; the feed-forward M a_d ramps at the guidance's
+         * jerk limit (M jerk_max dt per tick) instead of stepping by M a_max. */
+        const double ramp = (double)v.mass_diag[j] * (double)cfg.guid.jerk_max[j] * 0.1;
+        assert_true(step[j] < 0.02 * raw[j]);
+        assert_true(step[j] < 1.5 * ramp + 3.0 * jitter[j]);
+    }
+    assert_true(max_over < 1.0);
+    assert_true(e_end < 1.0);
+}
+
 static void test_controller__init_rejects_bad_setups(void **state)
 {
     (void)state;
@@ -762,6 +830,7 @@ int main(void)
         cmocka_unit_test(test_controller__deterministic_bit_for_bit),
         cmocka_unit_test(test_controller__garbage_inputs_never_give_bad_commands),
         cmocka_unit_test(test_controller__zero_commands_until_first_measurement),
+        cmocka_unit_test(test_controller__dp_set_point_jump_gives_no_thrust_spike),
         cmocka_unit_test(test_controller__init_rejects_bad_setups),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

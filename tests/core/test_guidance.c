@@ -85,7 +85,7 @@ static void test_guidance__dp_jump_is_rate_limited_without_thrust_spike(void **s
     const hf_guid_input_t in = {{HF_R(0.0), HF_R(0.0), HF_R(0.0)}, HF_R(0.0)};
     hf_guid_output_t out, prev;
     memset(&prev, 0, sizeof prev);
-    double max_dtau = 0.0, max_over = 0.0;
+    double max_dtau = 0.0, max_over = 0.0, max_jerk_ratio = 0.0;
     for (int k = 0; k < 30000; ++k) {
         hf_guid_step(&g, &in, &out);
         double bu, bv, au, av;
@@ -101,11 +101,17 @@ static void test_guidance__dp_jump_is_rate_limited_without_thrust_spike(void **s
                 (double)v.gains.kp[j] * fabs((double)out.eta_d[j] - (double)prev.eta_d[j]);
             max_dtau = fmax(max_dtau, dtau / (double)v.gains.kp[j] / fabs((double)sp[j]));
             max_over = fmax(max_over, ((double)out.eta_d[j] - (double)sp[j]) / (double)sp[j]);
+            /* The acceleration (feed-forward M a_d) ramps at the jerk limit, never steps. */
+            const double da = fabs((double)out.eta_d_ddot[j] - (double)prev.eta_d_ddot[j]);
+            max_jerk_ratio = fmax(max_jerk_ratio, da / ((double)c.jerk_max[j] * 0.1));
         }
         prev = out;
     }
-    printf("DP jump: largest per-tick step %.2e of the jump, overshoot %.2e of the jump\n",
-           max_dtau, max_over);
+    printf("DP jump: largest per-tick step %.2e of the jump, overshoot %.2e of the jump, "
+           "largest acceleration change %.3f of jerk_max dt\n",
+           max_dtau, max_over, max_jerk_ratio);
+    assert_true(max_jerk_ratio <= 1.0 + 1e-3);
+    assert_true(max_jerk_ratio > 0.5); /* the limit was reached: it is what shaped the start */
     /* A raw jump would be a step of the whole jump in one tick. */
     assert_true(max_dtau < 1e-3);
     assert_true(max_over < 1e-3);
@@ -309,6 +315,13 @@ static void test_guidance__rejects_bad_input(void **state)
     bad = c;
     bad.omega[0] = (hf_real_t)NAN;
     assert_int_equal(hf_guid_init(&g, &bad), HF_E_ARG);
+    bad = c;
+    bad.jerk_max[2] = HF_R(-1.0);
+    assert_int_equal(hf_guid_init(&g, &bad), HF_E_RANGE);
+    bad.jerk_max[2] = (hf_real_t)INFINITY;
+    assert_int_equal(hf_guid_init(&g, &bad), HF_E_ARG);
+    bad.jerk_max[2] = HF_R(0.0); /* 0: no jerk limit, accepted */
+    assert_int_equal(hf_guid_init(&g, &bad), HF_OK);
     assert_int_equal(hf_guid_init(&g, &c), HF_OK);
     const hf_real_t sp[3] = {HF_R(1.0), HF_R(2.0), HF_R(0.5)};
     assert_int_equal(hf_guid_set_point(&g, sp), HF_OK);
