@@ -13,7 +13,9 @@ function(hf_add_core name real_is_float)
   endif()
   # Freestanding discipline: no errno from libm, no builtin printf/malloc assumptions.
   target_compile_options(${name} PRIVATE -fno-math-errno -ffunction-sections -fdata-sections)
-  if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
+  # Stack-usage call graphs for tools/bench's memory report (bench and cortex builds only:
+  # clang-tidy over the host build's compile_commands.json does not know -fcallgraph-info).
+  if(CMAKE_C_COMPILER_ID STREQUAL "GNU" AND (HF_BUILD_BENCH OR HF_CORE_ONLY))
     target_compile_options(${name} PRIVATE -fstack-usage -fcallgraph-info=su)
   endif()
   hf_target_warnings(${name})
