@@ -1378,16 +1378,16 @@ static bool fast_rudder(hf_minpower_t *self, const hf_real_t tau[HF_DOF],
     const uint32_t side = (u >= HF_R(0.0) ? w > u * self->tmax[i] : w > HF_R(0.0)) ? 1U : 0U;
     hf_real_t y0[HF_DOF];
     hf_mat3_vec(&self->minv, tn, y0);
-    hf_real_t val;
-    hf_real_t cross;
+    hf_real_t val = HF_R(0.0); /* ray_solve leaves them unset when it returns a negative cost */
+    hf_real_t cross = HF_R(0.0);
     bool astern = false;
     uint32_t nv = 0;
     hf_real_t cost =
         ray_solve(self, i, self->blim[i][side][0], self->blim[i][side][1], y0, &val, &cross, &nv);
     if (u < HF_R(0.0)) {
         /* Astern half-plane: also the shaft axis; keep the cheaper (ties go astern). */
-        hf_real_t val_a;
-        hf_real_t cross_a;
+        hf_real_t val_a = HF_R(0.0);
+        hf_real_t cross_a = HF_R(0.0);
         uint32_t nv_a = 0;
         const hf_real_t cost_a =
             ray_solve(self, i, self->cdir[i], self->sdir[i], y0, &val_a, &cross_a, &nv_a);
