@@ -314,27 +314,18 @@ int hf_core_cmd_alloc(int argc, char **argv)
             return HF_CORE_EXIT_OK;
         } else if (strcmp(argv[i], "--json") == 0) {
             json = true;
-        } else if ((r = hf_core_opt_value(cmd, argc, argv, &i, "--vessel", &val)) != 0) {
+        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--vessel", &path)) != 0) {
             if (r < 0) {
                 return HF_CORE_EXIT_USAGE;
             }
-            if (path != NULL) {
-                return hf_core_usage_error(cmd, "--vessel given twice");
-            }
-            path = val;
-        } else if ((r = hf_core_opt_value(cmd, argc, argv, &i, "--tau", &val)) != 0) {
+        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--tau", &tau_s)) != 0) {
             if (r < 0) {
                 return HF_CORE_EXIT_USAGE;
             }
-            if (tau_s != NULL) {
-                return hf_core_usage_error(cmd, "--tau given twice");
-            }
-            tau_s = val;
-        } else if ((r = hf_core_opt_value(cmd, argc, argv, &i, "--method", &val)) != 0) {
+        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--method", &method_s)) != 0) {
             if (r < 0) {
                 return HF_CORE_EXIT_USAGE;
             }
-            method_s = val;
         } else if ((r = hf_core_opt_value(cmd, argc, argv, &i, "--failed-group", &val)) != 0) {
             uint32_t n = 0;
             if (r < 0) {

@@ -46,6 +46,12 @@ int hf_core_usage_error(const char *cmd, const char *fmt, ...)
 int hf_core_opt_value(const char *cmd, int argc, char **argv, int *i, const char *name,
                       const char **val);
 
+/// A single-valued option: as hf_core_opt_value, storing the value in *slot; an option given a
+/// second time (*slot already set) is a usage error too. Returns 1 stored, 0 no match, -1 error
+/// (message printed).
+int hf_core_opt_once(const char *cmd, int argc, char **argv, int *i, const char *name,
+                     const char **slot);
+
 /// Parse a comma-separated list of 1..n_max finite numbers ("1e5,-2,0"). False on any
 /// malformed, empty or non-finite element, or too many elements.
 bool hf_core_parse_reals(const char *s, double *out, uint32_t n_max, uint32_t *n);

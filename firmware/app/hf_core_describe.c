@@ -360,21 +360,16 @@ int hf_core_cmd_describe(int argc, char **argv)
     const char *path = NULL;
     bool json = false;
     for (int i = 1; i < argc; ++i) {
-        const char *val = NULL;
         int r;
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             (void)fputs(k_help, stdout);
             return HF_CORE_EXIT_OK;
         } else if (strcmp(argv[i], "--json") == 0) {
             json = true;
-        } else if ((r = hf_core_opt_value(cmd, argc, argv, &i, "--vessel", &val)) != 0) {
+        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--vessel", &path)) != 0) {
             if (r < 0) {
                 return HF_CORE_EXIT_USAGE;
             }
-            if (path != NULL) {
-                return hf_core_usage_error(cmd, "--vessel given twice");
-            }
-            path = val;
         } else {
             return hf_core_usage_error(cmd, "unknown argument '%s'", argv[i]);
         }

@@ -171,31 +171,26 @@ int hf_core_cmd_estimate(int argc, char **argv)
     const char *meas_s = NULL;
     const char *wave_s = NULL;
     for (int i = 1; i < argc; ++i) {
-        const char *val = NULL;
         int r;
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             (void)fputs(k_help, stdout);
             return HF_CORE_EXIT_OK;
-        } else if ((r = hf_core_opt_value(cmd, argc, argv, &i, "--vessel", &val)) != 0) {
+        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--vessel", &path)) != 0) {
             if (r < 0) {
                 return HF_CORE_EXIT_USAGE;
             }
-            path = val;
-        } else if ((r = hf_core_opt_value(cmd, argc, argv, &i, "--dt", &val)) != 0) {
+        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--dt", &dt_s)) != 0) {
             if (r < 0) {
                 return HF_CORE_EXIT_USAGE;
             }
-            dt_s = val;
-        } else if ((r = hf_core_opt_value(cmd, argc, argv, &i, "--meas-std", &val)) != 0) {
+        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--meas-std", &meas_s)) != 0) {
             if (r < 0) {
                 return HF_CORE_EXIT_USAGE;
             }
-            meas_s = val;
-        } else if ((r = hf_core_opt_value(cmd, argc, argv, &i, "--wave-std", &val)) != 0) {
+        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--wave-std", &wave_s)) != 0) {
             if (r < 0) {
                 return HF_CORE_EXIT_USAGE;
             }
-            wave_s = val;
         } else {
             return hf_core_usage_error(cmd, "unknown option '%s'", argv[i]);
         }

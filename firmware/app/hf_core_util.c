@@ -47,6 +47,22 @@ int hf_core_opt_value(const char *cmd, int argc, char **argv, int *i, const char
     return 1;
 }
 
+int hf_core_opt_once(const char *cmd, int argc, char **argv, int *i, const char *name,
+                     const char **slot)
+{
+    const char *val = NULL;
+    const int r = hf_core_opt_value(cmd, argc, argv, i, name, &val);
+    if (r <= 0) {
+        return r;
+    }
+    if (*slot != NULL) {
+        (void)hf_core_usage_error(cmd, "%s given twice", name);
+        return -1;
+    }
+    *slot = val;
+    return 1;
+}
+
 bool hf_core_parse_reals(const char *s, double *out, uint32_t n_max, uint32_t *n)
 {
     uint32_t k = 0;
