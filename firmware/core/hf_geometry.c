@@ -24,8 +24,12 @@ hf_status_t hf_cfgmat_build(hf_cfgmat_t *self, const hf_vessel_t *vessel)
         switch (th->type) {
         case HF_THR_TUNNEL:
         case HF_THR_FIXED: {
-            const hf_real_t ca = hf_cos(th->direction_rad);
-            const hf_real_t sa = hf_sin(th->direction_rad);
+            /* Snap the rounding residue of cos/sin at multiples of 90 deg (cos(pi/2) =
+             * 6e-17) to an exact zero, so a tunnel's column has no phantom surge entry. */
+            hf_real_t ca = hf_cos(th->direction_rad);
+            hf_real_t sa = hf_sin(th->direction_rad);
+            ca = hf_fabs(ca) < HF_R(4.0) * HF_REAL_EPS ? HF_R(0.0) : ca;
+            sa = hf_fabs(sa) < HF_R(4.0) * HF_REAL_EPS ? HF_R(0.0) : sa;
             if (m + 1U > HF_MAX_GEN) {
                 return HF_E_CAPACITY;
             }
