@@ -36,7 +36,7 @@ function(hf_add_bench_program tgt src core)
   endif()
   target_compile_definitions(${tgt} PRIVATE HF_BENCH_PROGRAM="${tgt}" HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             _POSIX_C_SOURCE=200809L)
-  target_include_directories(${tgt} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${tgt} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests/support)
   hf_target_warnings(${tgt})
 endfunction()
 

@@ -16,6 +16,7 @@
 
 #include "hf_controller.h"
 #include "hf_math.h"
+#include "hf_test_vessels.h"
 
 #define PI_D 3.14159265358979323846
 #define DEG  (PI_D / 180.0)
@@ -32,98 +33,6 @@ static double urand(void)
 static double nrand(void)
 {
     return sqrt(-2.0 * log(urand())) * cos(2.0 * PI_D * urand());
-}
-
-/* ---- vessels (the values of config/vessels, *.toml) ---------------------------------------- */
-static void thr(hf_thruster_cfg_t *t, int32_t id, hf_thruster_type_t type, double x, double y,
-                double dir_deg, double fwd, double rev, double k, double amin, double amax,
-                int32_t group)
-{
-    memset(t, 0, sizeof *t);
-    t->id = id;
-    t->type = type;
-    t->x_m = (hf_real_t)x;
-    t->y_m = (hf_real_t)y;
-    t->direction_rad = (hf_real_t)(dir_deg * DEG);
-    t->max_fwd_N = (hf_real_t)fwd;
-    t->max_rev_N = (hf_real_t)rev;
-    t->k_thrust_N_s2 = (hf_real_t)k;
-    t->angle_min_rad = (hf_real_t)(amin * DEG);
-    t->angle_max_rad = (hf_real_t)(amax * DEG);
-    t->angle_rate_rad_s = HF_R(0.1);
-    t->speed_rate_rps_s = HF_R(1.0);
-    t->power_group = group;
-}
-
-/* Per-axis hull data, gains and guidance limits (surge, sway, yaw). */
-static void set_axes(hf_vessel_t *v, const double m[3], const double d[3], const double kp[3],
-                     const double kd[3], const double ki[3], const double vmax[3],
-                     const double amax[3])
-{
-    for (int j = 0; j < 3; ++j) {
-        v->mass_diag[j] = (hf_real_t)m[j];
-        v->damp_lin[j] = (hf_real_t)d[j];
-        v->gains.kp[j] = (hf_real_t)kp[j];
-        v->gains.kd[j] = (hf_real_t)kd[j];
-        v->gains.ki[j] = (hf_real_t)ki[j];
-        v->max_speed[j] = (hf_real_t)vmax[j];
-        v->max_accel[j] = (hf_real_t)amax[j];
-    }
-}
-
-static hf_vessel_t tanker(void)
-{
-    hf_vessel_t v;
-    memset(&v, 0, sizeof v);
-    v.n_thrusters = 6;
-    thr(&v.thr[0], 1, HF_THR_TUNNEL, 122, 0, 90, 300e3, 300e3, 2.45e4, 0, 0, 1);
-    thr(&v.thr[1], 2, HF_THR_TUNNEL, 116, 0, 90, 300e3, 300e3, 2.45e4, 0, 0, 2);
-    thr(&v.thr[2], 3, HF_THR_AZIMUTH, 108, 0, 0, 350e3, 0, 3.9e4, -180, 180, 1);
-    thr(&v.thr[3], 4, HF_THR_AZIMUTH, -118, 0, 0, 350e3, 210e3, 3.9e4, -180, 180, 3);
-    thr(&v.thr[4], 5, HF_THR_TUNNEL, -126, 0, 90, 250e3, 250e3, 2.0e4, 0, 0, 4);
-    thr(&v.thr[5], 6, HF_THR_MAIN_RUDDER, -135, 0, 0, 1500e3, 900e3, 6.7e5, -35, 35, 5);
-    v.alloc_method = HF_ALLOC_MINPOWER;
-    v.length_m = HF_R(278.0);
-    v.control_point_m[0] = HF_R(120.0);
-    const double m[3] = {1.92e8, 3.10e8, 1.45e12}, d[3] = {1.0e6, 4.0e6, 1.0e10};
-    const double kp[3] = {5.1e4, 7.6e4, 3.5e8}, kd[3] = {4.4e6, 6.6e6, 3.1e9};
-    const double ki[3] = {5.1e2, 7.6e2, 3.6e6};
-    const double vmax[3] = {0.5, 0.3, 0.3 * DEG}, amax[3] = {0.01, 0.005, 0.01 * DEG};
-    set_axes(&v, m, d, kp, kd, ki, vmax, amax);
-    v.gains.ti_s = HF_R(100.0);
-    v.wave_peak_period_s = HF_R(8.64);
-    v.wave_damping = HF_R(0.1);
-    return v;
-}
-
-static hf_vessel_t rov(void)
-{
-    hf_vessel_t v;
-    memset(&v, 0, sizeof v);
-    v.n_thrusters = 6;
-    thr(&v.thr[0], 1, HF_THR_FIXED, 0.5, 0.25, 45, 750, 750, 1.2, 0, 0, 1);
-    thr(&v.thr[1], 2, HF_THR_FIXED, 0.5, -0.25, -45, 750, 750, 1.2, 0, 0, 2);
-    thr(&v.thr[2], 3, HF_THR_FIXED, -0.5, -0.25, -135, 750, 750, 1.2, 0, 0, 3);
-    thr(&v.thr[3], 4, HF_THR_FIXED, -0.5, 0.25, 135, 750, 750, 1.2, 0, 0, 4);
-    thr(&v.thr[4], 5, HF_THR_VERTICAL, 0.3, 0, 0, 500, 500, 0.8, 0, 0, 5);
-    thr(&v.thr[5], 6, HF_THR_VERTICAL, -0.3, 0, 0, 500, 500, 0.8, 0, 0, 6);
-    v.alloc_method = HF_ALLOC_WALSH;
-    v.length_m = HF_R(1.5);
-    const double m[3] = {120, 180, 25}, d[3] = {60, 150, 20};
-    const double kp[3] = {800, 800, 300}, kd[3] = {600, 700, 120}, ki[3] = {40, 40, 15};
-    const double vmax[3] = {1.0, 0.5, 30 * DEG}, amax[3] = {0.2, 0.1, 20 * DEG};
-    set_axes(&v, m, d, kp, kd, ki, vmax, amax);
-    v.gains.ti_s = HF_R(10.0);
-    v.wave_peak_period_s = HF_R(6.0);
-    v.wave_damping = HF_R(0.1);
-    v.depth.enabled = true;
-    v.depth.kp_N_m = HF_R(400.0);
-    v.depth.kd_N_s_m = HF_R(300.0);
-    v.depth.ki_N_m_s = HF_R(20.0);
-    v.depth.mass_kg = HF_R(200.0);
-    v.depth.damp_N_s_m = HF_R(100.0);
-    v.depth.max_speed_m_s = HF_R(0.3);
-    return v;
 }
 
 /* ---- plant: LF hull (+ heave), thrust recomputed from the commands ------------------------ */
@@ -279,7 +188,7 @@ static void test_controller__tanker_windowed_integral_removes_offset_at_its_rate
      * kp T_I / K_I = 1e4 s (quasi-static: F_I' = (K_I/T_I) (F - F_I) / kp), so the mean
      * offset over the second hour is 7.84 (1e4/3600)(e^-0.36 - e^-0.72) = 4.59 m. */
     static hf_controller_t ctl;
-    const hf_vessel_t v = tanker();
+    const hf_vessel_t v = hf_test_tanker();
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
@@ -307,7 +216,7 @@ static void test_controller__tanker_with_bias_feedforward_holds_bls(void **state
     (void)state;
     /* The same vessel with the EKF's bias fed forward, a push with sway and yaw parts. */
     static hf_controller_t ctl;
-    hf_vessel_t v = tanker();
+    hf_vessel_t v = hf_test_tanker();
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
     assert_false(cfg.bias_feedforward); /* the seed's default: integral only */
@@ -345,7 +254,7 @@ static double track_dist(double x, double y)
 static void run_rov_track(hf_mask_t ready, const char *label)
 {
     static hf_controller_t ctl;
-    const hf_vessel_t v = rov();
+    const hf_vessel_t v = hf_test_rov();
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.05)), HF_OK);
     /* Estimator told the simulated sensors' noise (the WF model is the default for a
@@ -436,7 +345,7 @@ static void test_controller__failed_thrusters_excluded_in_the_same_tick(void **s
 {
     (void)state;
     static hf_controller_t ctl;
-    const hf_vessel_t v = tanker();
+    const hf_vessel_t v = hf_test_tanker();
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
@@ -491,7 +400,7 @@ static void test_controller__saturation_holds_the_integral(void **state)
      * 3 MN, more than the thrusters can give astern (about 1.6 MN): the allocator saturates in
      * surge and F_I stops growing in that axis, although the offset grows by metres. */
     static hf_controller_t ctl;
-    const hf_vessel_t v = tanker();
+    const hf_vessel_t v = hf_test_tanker();
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
@@ -609,10 +518,10 @@ static void test_controller__deterministic_bit_for_bit(void **state)
     (void)state;
     /* ROV (Walsh, depth loop), thruster 3 failing; tanker (minimum power), power group 1
      * (No.1 + No.3) failing. */
-    const hf_vessel_t r = rov();
+    const hf_vessel_t r = hf_test_rov();
     const hf_real_t sp_r[3] = {HF_R(3.0), HF_R(-2.0), HF_R(1.0)};
     deterministic_run(&r, HF_R(0.05), sp_r, 0x3B);
-    const hf_vessel_t t = tanker();
+    const hf_vessel_t t = hf_test_tanker();
     const hf_real_t sp_t[3] = {HF_R(130.0), HF_R(8.0), HF_R(0.05)};
     deterministic_run(&t, HF_R(0.1), sp_t, 0x3A);
 }
@@ -621,7 +530,7 @@ static void test_controller__garbage_inputs_never_give_bad_commands(void **state
 {
     (void)state;
     static hf_controller_t ctl;
-    const hf_vessel_t vs[2] = {tanker(), rov()};
+    const hf_vessel_t vs[2] = {hf_test_tanker(), hf_test_rov()};
     for (int vi = 0; vi < 2; ++vi) {
         const hf_vessel_t *v = &vs[vi];
         hf_controller_config_t cfg;
@@ -674,7 +583,7 @@ static void test_controller__zero_commands_until_first_measurement(void **state)
 {
     (void)state;
     static hf_controller_t ctl;
-    const hf_vessel_t v = tanker();
+    const hf_vessel_t v = hf_test_tanker();
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
@@ -711,7 +620,7 @@ static void test_controller__dp_set_point_jump_gives_no_thrust_spike(void **stat
 {
     (void)state;
     static hf_controller_t ctl;
-    const hf_vessel_t v = tanker();
+    const hf_vessel_t v = hf_test_tanker();
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
@@ -775,7 +684,7 @@ static void test_controller__init_rejects_bad_setups(void **state)
 {
     (void)state;
     static hf_controller_t ctl;
-    hf_vessel_t v = tanker();
+    hf_vessel_t v = hf_test_tanker();
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
     assert_int_equal(hf_controller_init(NULL, &v, &cfg), HF_E_ARG);
@@ -788,7 +697,7 @@ static void test_controller__init_rejects_bad_setups(void **state)
     assert_false(ctl.use_walsh);
     /* AUTO on the ROV's X layout picks Walsh; its status says so. */
     {
-        hf_vessel_t r = rov();
+        hf_vessel_t r = hf_test_rov();
         hf_controller_config_t rc;
         r.alloc_method = HF_ALLOC_AUTO;
         assert_int_equal(hf_controller_config_default(&rc, &r, HF_R(0.05)), HF_OK);
@@ -804,7 +713,7 @@ static void test_controller__init_rejects_bad_setups(void **state)
     }
     v.gains.kp[1] = HF_R(-1.0);
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_E_RANGE);
-    v = tanker();
+    v = hf_test_tanker();
     cfg.dt_s = HF_R(0.0);
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_E_RANGE);
     /* A failed init commands zero thrust. */
