@@ -7,8 +7,8 @@
 ///      thrust: LF pose, body velocity, bias.
 ///   2. Guidance (hf_guidance.h) on the controlled point (control_point_m of the vessel: the
 ///      tanker's BLS, the ROV's centre): DP set point through the reference model, or track.
-///   3. PD + windowed anti-windup integral (hf_pid.h, seed 001 eq. 14-16) on the control-point
-///      error in the body frame, plus (optional, beyond the seed) reference feed-forward
+///   3. PD + windowed anti-windup integral (hf_pid.h, [DP-tanker] eq. 14-16) on the control-point
+///      error in the body frame, plus (optional, beyond the paper) reference feed-forward
 ///      M R^T a_d + D R^T v_d and bias feed-forward -R^T b; the allocator's saturation on the
 ///      previous tick stops the integral growing in that axis.
 ///   4. Allocation over the ready thrusters (a thruster not ready is excluded in this very
@@ -40,10 +40,10 @@ extern "C" {
 /// Configuration. Fill with hf_controller_config_default(), then override.
 typedef struct {
     hf_real_t dt_s;         ///< tick period, s (> 0); copied into the sub-configurations
-    hf_pid_mode_t pid_mode; ///< HF_PID_WINDOWED (default, the seed's), CLASSIC or PD
+    hf_pid_mode_t pid_mode; ///< HF_PID_WINDOWED (default, the paper's), CLASSIC or PD
     bool feedforward;       ///< add M R^T a_d + D R^T v_d to the PID demand (default on)
     /// Add -R^T b (the EKF's bias estimate, rotated into the body frame) to the demand:
-    /// the DP observer's usual disturbance feed-forward. Default off: the seed counts on the
+    /// the DP observer's usual disturbance feed-forward. Default off: the paper counts on the
     /// windowed integral alone (and its simulation used no estimator at all).
     bool bias_feedforward;
     hf_ekf_config_t ekf;     ///< estimator tuning (its dt_s is overwritten by dt_s)

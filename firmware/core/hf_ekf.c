@@ -211,7 +211,7 @@ void hf_ekf_reset(hf_ekf_t *self)
     self->consecutive_rejects = 0;
 }
 
-/// Prediction over dt with the thrust tau (seed 001 eq. 1-2 linearised at low speed).
+/// Prediction over dt with the thrust tau ([DP-tanker] eq. 1-2 linearised at low speed).
 static void predict(hf_ekf_t *self, const hf_real_t tau[HF_DOF])
 {
     const hf_ekf_config_t *c = &self->cfg;

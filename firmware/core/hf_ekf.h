@@ -1,5 +1,5 @@
 /// @file hf_ekf.h
-/// EKF wave filter: the low-frequency (LF) motion estimator of seed 001 (section 3; the seed
+/// EKF wave filter: the low-frequency (LF) motion estimator of [DP-tanker] (section 3; the paper
 /// names the EKF but not its model, so this is the standard DP observer structure, see
 /// docs/ekf.md). Horizontal plane, HF_EKF_N = 15 states:
 ///
@@ -10,7 +10,7 @@
 ///   9..14  per axis j (x, y, psi): (p_j, w_j) a 2nd-order wave oscillator,
 ///            p_j' = w_j,  w_j' = -w0^2 p_j - 2 zeta w0 w_j + noise,   WF motion = w_j
 ///
-/// LF model (seed 001 eq. 1-2 at low speed, linear damping, bias for wind/current/drift):
+/// LF model ([DP-tanker] eq. 1-2 at low speed, linear damping, bias for wind/current/drift):
 ///   eta' = R(psi) nu,   M nu' = -D nu + R(psi)^T b + tau,   b' = noise
 /// Measurement: z = eta + [w_x, w_y, w_psi] + noise (position reference and gyro compass).
 /// The rotation R(psi) makes the model nonlinear, hence the EKF (Jacobians in hf_ekf.c).

@@ -2,14 +2,14 @@
 /// Guidance: the desired pose (and its rates) of the controlled point, every tick.
 ///
 /// Two modes:
-///  - DP (station keeping, seed 001): a set point [x, y, psi] in the earth frame. Set-point
+///  - DP (station keeping, [DP-tanker]): a set point [x, y, psi] in the earth frame. Set-point
 ///    jumps go through a rate-limited 2nd-order reference model per axis,
 ///        a = w^2 (target - eta_r) - 2 zeta w v_r,
 ///    with the acceleration and velocity clamped in the body frame of the reference heading to
 ///    the vessel's max_accel / max_speed, and the acceleration's rate of change clamped to
 ///    jerk_max (so the feed-forward M a_d ramps too): a jump never reaches the demand as a
 ///    step (no thrust spike).
-///  - TRACK (ROV track keeping, seed 000): waypoints (x, y, psi, z). Leg k runs in a straight
+///  - TRACK (ROV track keeping, [ROV-Walsh]): waypoints (x, y, psi, z). Leg k runs in a straight
 ///    line from where the previous leg ended (the start: the reference pose when the track is
 ///    set) to waypoint k, at waypoint k's heading. The heading changes at the waypoints: at the
 ///    start of leg k the guidance holds the position while the heading reference turns to psi_k
@@ -18,7 +18,7 @@
 ///    reference point moves with a trapezoidal speed profile whose cruise speed and
 ///    acceleration are the largest the body limits allow in the leg's direction relative to
 ///    the heading (so a crab-wise leg is flown at the sway limit), and stops at the waypoint.
-///    With the seed's track every leg happens to be flown forward. After the last waypoint
+///    With the paper's track every leg happens to be flown forward. After the last waypoint
 ///    the guidance holds it (DP on the reference model).
 /// Depth (the ROV's vertical subsystem): a 1-D rate-limited reference model towards the depth
 /// of the waypoint of the current leg (TRACK) or the depth set point (DP).

@@ -1,5 +1,5 @@
 /// @file hf_minpower.c
-/// Minimum-power (Lagrange) allocation, seed 001 eq. 19-25 and section 4. See hf_minpower.h and
+/// Minimum-power (Lagrange) allocation, [DP-tanker] eq. 19-25 and section 4. See hf_minpower.h and
 /// docs/minpower.md for the method, the rudder procedure and the saturation / priority rules.
 ///
 /// Internally everything is non-dimensional so that one source is accurate in float and double:

@@ -1,6 +1,6 @@
 /// @file hf_minpower.h
-/// Minimum-power thrust allocation by Lagrange multipliers (seed 001 eq. 19-25) with the
-/// main-propeller-with-rudder procedure (seed 001 section 4, Fig. 3), thrust saturation,
+/// Minimum-power thrust allocation by Lagrange multipliers ([DP-tanker] eq. 19-25) with the
+/// main-propeller-with-rudder procedure ([DP-tanker] section 4, Fig. 3), thrust saturation,
 /// failed thrusters / power groups and an axis priority for infeasible demands.
 ///
 /// Problem (seed eq. 19): minimise f^T W f subject to T f = tau, over the generalised thrusts f
@@ -56,7 +56,7 @@ extern "C" {
 /// How a main propeller with rudder is handled when its virtual azimuth angle exceeds the
 /// rudder limit.
 typedef enum {
-    /// The seed's procedure: clamp the angle to the nearest limit, FIX the force components
+    /// the paper's procedure: clamp the angle to the nearest limit, FIX the force components
     /// there (magnitude = the virtual azimuth's magnitude, capped at max_fwd_N), take them out
     /// of the problem (tau -= their effect) and re-solve the reduced problem for the others.
     HF_MP_RUDDER_SEED = 0,

@@ -1,5 +1,5 @@
 /// @file hf_pid.c
-/// PD + windowed anti-windup integral (seed 001 eq. 16) and plain PID (eq. 15).
+/// PD + windowed anti-windup integral ([DP-tanker] eq. 16) and plain PID (eq. 15).
 #include "hf_pid.h"
 #include "hf_math.h"
 
@@ -155,7 +155,7 @@ void hf_pid_cp_error(const hf_real_t eta_d[HF_DOF], const hf_real_t eta_d_dot[HF
 {
     const hf_real_t c = hf_cos(eta[2]);
     const hf_real_t s = hf_sin(eta[2]);
-    /* Control point in the earth frame: p_cp = p + R(psi) cp (seed 001 eq. 1 rotation). */
+    /* Control point in the earth frame: p_cp = p + R(psi) cp ([DP-tanker] eq. 1 rotation). */
     const hf_real_t px = eta[0] + c * cp[0] - s * cp[1];
     const hf_real_t py = eta[1] + s * cp[0] + c * cp[1];
     const hf_real_t ex = eta_d[0] - px;

@@ -1,5 +1,5 @@
 /// @file hf_pid.h
-/// PD with the windowed anti-windup integral of seed 001 (eq. 14-16), and the plain PID of
+/// PD with the windowed anti-windup integral of [DP-tanker] (eq. 14-16), and the plain PID of
 /// eq. 15 with clamping anti-windup for comparison. Per axis, up to HF_PID_MAX_AXES axes
 /// (surge, sway, yaw for the horizontal plane; one axis for the ROV's depth loop).
 ///
@@ -12,7 +12,7 @@
 ///     F_I = (K_I / T_I) * integral_0^t e dt,   |F_I| <= fi_max (clamping anti-windup).
 /// With T_I the same, both have the same long-run integral gain, so they compare fairly.
 ///
-/// Beyond the seed, conditional integration: the caller passes, per axis, the direction in which
+/// Beyond the paper, conditional integration: the caller passes, per axis, the direction in which
 /// the allocator saturated on the previous tick (+1: the achieved force fell short of a positive
 /// demand, -1: of a negative one, 0: not saturated). An error sample that would push F_I further
 /// in the saturated direction is not accumulated, and a window-edge increment in the saturated
@@ -35,8 +35,8 @@ extern "C" {
 
 /// Integral law.
 typedef enum {
-    HF_PID_WINDOWED = 0, ///< seed 001 eq. 16: staircase F_I updated at t = n T_I
-    HF_PID_CLASSIC = 1,  ///< seed 001 eq. 15: continuous integral, clamped to +-fi_max
+    HF_PID_WINDOWED = 0, ///< [DP-tanker] eq. 16: staircase F_I updated at t = n T_I
+    HF_PID_CLASSIC = 1,  ///< [DP-tanker] eq. 15: continuous integral, clamped to +-fi_max
     HF_PID_PD = 2        ///< no integral action (F_I = 0)
 } hf_pid_mode_t;
 

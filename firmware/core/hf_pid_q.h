@@ -1,5 +1,5 @@
 /// @file hf_pid_q.h
-/// Fixed-point build of the PD + windowed anti-windup integral of hf_pid.h (seed 001 eq. 16;
+/// Fixed-point build of the PD + windowed anti-windup integral of hf_pid.h ([DP-tanker] eq. 16;
 /// also the CLASSIC eq. 15 and PD modes), integer arithmetic only in the step. The real-typed
 /// hf_pid is its reference (tests/core/test_pid_q.c compares them over tables of values).
 ///

@@ -1,5 +1,5 @@
 /// @file hf_thrmap.c
-/// Generalised thrusts -> thruster commands (seed 001 eq. 18, 24-25). See hf_thrmap.h.
+/// Generalised thrusts -> thruster commands ([DP-tanker] eq. 18, 24-25). See hf_thrmap.h.
 #include "hf_thrmap.h"
 #include "hf_math.h"
 

@@ -2,12 +2,12 @@
 /// Thruster mapping: generalised thrusts (hf_cfgmat_t column order, as produced by the
 /// allocators) -> per-thruster command: signed thrust, azimuth / rudder angle, shaft speed.
 ///
-///  - Shaft speed from the bollard-pull law thrust = k n |n| (seed 001 eq. 24-25, K):
+///  - Shaft speed from the bollard-pull law thrust = k n |n| ([DP-tanker] eq. 24-25, K):
 ///    n = sign(F) sqrt(|F| / k), rev/s.
 ///  - Azimuth: angle = atan2(fy, fx) (seed eq. 18), thrust = |(fx, fy)|. Where the thruster
 ///    can reverse (max_rev_N > 0) and the wanted direction is more than 90 deg from the current
 ///    angle, it is commanded at angle + pi with negative thrust instead of slewing through more
-///    than 90 deg (the seed blames a 180 deg slew, pushing sideways meanwhile, for transients).
+///    than 90 deg (the paper blames a 180 deg slew, pushing sideways meanwhile, for transients).
 ///    Reversal is only chosen when the reverse rating covers the thrust (|F| <= max_rev_N).
 ///  - Main propeller with rudder: forward thrust = |(fx, fy)| at rudder angle atan2(fy, fx)
 ///    clamped to the rudder limits; astern (fx < 0 along the shaft): thrust -|fx| with the

@@ -24,7 +24,7 @@ typedef enum {
 
 /// One thruster. Positions are relative to the body origin (the centre of gravity).
 typedef struct {
-    int32_t id; ///< user id, unique on the vessel (the seed's No.1..No.6)
+    int32_t id; ///< user id, unique on the vessel (the paper's No.1..No.6)
     hf_thruster_type_t type;
     char name[24];           ///< NUL-terminated label for tools
     hf_real_t x_m, y_m, z_m; ///< position in the body frame, m
@@ -50,7 +50,7 @@ typedef enum {
     HF_ALLOC_MINPOWER = 2
 } hf_alloc_method_t;
 
-/// PD + windowed integral gains per horizontal axis (seed 001 eq. 16), SI units:
+/// PD + windowed integral gains per horizontal axis ([DP-tanker] eq. 16), SI units:
 /// kp in N/m, N/m, N m/rad; kd in N s/m, N s/m, N m s/rad; ki in N/m, N/m, N m/rad
 /// (F_I grows by ki/ti times the window integral of e, i.e. by ki times the window mean of e).
 typedef struct {

@@ -1,6 +1,6 @@
 /// @file hf_walsh.h
 /// Walsh-matrix thrust allocation (seed 000_af99adb4a2359326, "Ukwial"; docs/walsh.md and
-/// /work/shared/design/walsh-allocation.md restate the equations the seed lost).
+/// /work/shared/design/walsh-allocation.md restate the equations the paper lost).
 ///
 /// For a layout whose d x n configuration matrix factors as T = Q W' (Q = diag(q_j), W' = d
 /// distinct rows of the sequency-ordered n x n Walsh matrix W, n = 2^p), the minimum-norm

@@ -368,7 +368,7 @@ static bool load_control(ld_t *L, hf_vessel_t *v)
         return false;
     }
     double kp[3], kd[3], ki[3], ti;
-    /* kp > 0: a DP loop without stiffness cannot hold a position (seed 001 eq. 16). */
+    /* kp > 0: a DP loop without stiffness cannot hold a position ([DP-tanker] eq. 16). */
     if (!get_vec(L, t, "control", "kp", 3, C_POS, kp) ||
         !get_vec(L, t, "control", "kd", 3, C_NONNEG, kd) ||
         !get_vec(L, t, "control", "ki", 3, C_NONNEG, ki) ||

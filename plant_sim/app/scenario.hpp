@@ -24,7 +24,7 @@ constexpr int kMaxWaypoints = 32;
 enum class Mode { Dp, Track };
 
 /// Environment directions are where the phenomenon comes FROM, compass convention in the NED
-/// frame (0 = from north, 90 deg = from east), stored in rad. Env-I of seed 001 has wind,
+/// frame (0 = from north, 90 deg = from east), stored in rad. Env-I of [DP-tanker] has wind,
 /// waves and current all from 180 deg (collinear).
 struct Current {
     double speed_m_s = 0.0; ///< >= 0
@@ -50,7 +50,7 @@ struct Environment {
     Waves waves;
 };
 
-/// One track waypoint (seed 000 section 5).
+/// One track waypoint ([ROV-Walsh] section 5).
 struct Waypoint {
     double north_m = 0.0;
     double east_m = 0.0;

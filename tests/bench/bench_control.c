@@ -1,7 +1,7 @@
 /// @file bench_control.c
 /// Issue-3 benchmarks: the controller tick and its parts.
 ///
-///  control.<f64|f32>.tick.tanker   hf_controller_step, seed 001 tanker (6 thrusters, minimum-
+///  control.<f64|f32>.tick.tanker   hf_controller_step, [DP-tanker] tanker (6 thrusters, minimum-
 ///      power allocation, EKF, windowed PID), DP 1 m / 0.5 m / 0.2 deg off the set point,
 ///      64 noisy measurements cycled. Target: <= 50,000 instructions per tick.
 ///  control.<f64|f32>.tick.rov      the same for the ROV (Walsh allocation, depth loop).

@@ -45,7 +45,7 @@ const VesselData &data(const char *v)
     return *p;
 }
 
-// Env-I of seed 001 (all "from" 180 deg), the vessel heading into it (psi = 180 deg).
+// Env-I of [DP-tanker] (all "from" 180 deg), the vessel heading into it (psi = 180 deg).
 Environment env_one(const Ctx &c)
 {
     Environment e;

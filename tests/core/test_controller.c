@@ -1,7 +1,7 @@
 /// @file test_controller.c
 /// The controller tick in closed loop with small plants written here (LF 3-DOF hull, ideal
 /// thrusters whose forces are recomputed from the commands, not taken from the status):
-/// the tanker of seed 001 holding its BLS against a constant environment, the ROV of seed 000
+/// the tanker of [DP-tanker] holding its BLS against a constant environment, the ROV of [ROV-Walsh]
 /// on its track with depth changes, with and without a failed thruster; a failure excluded in
 /// the same tick; saturation holding the integral; bit-for-bit determinism; garbage inputs.
 #include <setjmp.h>
@@ -219,7 +219,7 @@ static void test_controller__tanker_with_bias_feedforward_holds_bls(void **state
     hf_vessel_t v = hf_test_tanker();
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
-    assert_false(cfg.bias_feedforward); /* the seed's default: integral only */
+    assert_false(cfg.bias_feedforward); /* the paper's default: integral only */
     v.bias_feedforward = true;          /* [control] bias_feedforward = true */
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
     assert_true(cfg.bias_feedforward);
@@ -236,7 +236,7 @@ static void test_controller__tanker_with_bias_feedforward_holds_bls(void **state
 static const double seed_wp[6][4] = {{10, 10, 0, 2},   {10, 90, 90, 2}, {30, 90, 0, 4},
                                      {30, 10, 270, 4}, {60, 10, 0, 3},  {60, 90, 90, 3}};
 
-/* Distance of point (x, y) from the polyline of the seed track. */
+/* Distance of point (x, y) from the polyline of the paper track. */
 static double track_dist(double x, double y)
 {
     double best = 1e9;
@@ -364,7 +364,7 @@ static void test_controller__failed_thrusters_excluded_in_the_same_tick(void **s
         o = loop_tick(&L);
     }
     assert_true(fabs((double)o.thr.cmd[0].thrust_N) > 1.0);
-    /* The seed's worst single failure: power group 1 = No.1 + No.3. */
+    /* the paper's worst single failure: power group 1 = No.1 + No.3. */
     const double spd[2] = {120.0, 0.0};
     const double e_fail = bls_error(&L, spd);
     const hf_mask_t g1 = hf_vessel_group_mask(&v, 1);
@@ -387,7 +387,7 @@ static void test_controller__failed_thrusters_excluded_in_the_same_tick(void **s
         o = loop_tick(&L);
         assert_true(o.thr.cmd[0].thrust_N == HF_R(0.0) && o.thr.cmd[2].thrust_N == HF_R(0.0));
     }
-    /* On station as before (the seed: the worst single failure changes little). */
+    /* On station as before (the paper: the worst single failure changes little). */
     printf("worst single failure: BLS distance at the failure %.2f m, 300 s later %.2f m\n", e_fail,
            bls_error(&L, spd));
     assert_true(fabs(bls_error(&L, spd) - e_fail) < 0.5);

@@ -49,7 +49,7 @@ static double rng_normal(rng_t *r)
     return m * cos(2.0 * PI_D * u2);
 }
 
-/* ---- the test vessel: the seed's tanker -------------------------------------------------- */
+/* ---- the test vessel: the paper's tanker -------------------------------------------------- */
 static hf_vessel_t tanker(void)
 {
     hf_vessel_t v;

@@ -1,6 +1,6 @@
 /// @file test_guidance.c
 /// Guidance: DP reference model (limits, no step, heading the short way round), ROV track of
-/// seed 000 (waypoints passed, crab-wise legs within the body speed limits, heading changes
+/// [ROV-Walsh] (waypoints passed, crab-wise legs within the body speed limits, heading changes
 /// only at waypoints, depth per waypoint, waiting for a lagging vessel), bad input.
 #include <setjmp.h>
 #include <stdarg.h>
@@ -144,7 +144,7 @@ static void test_guidance__dp_heading_takes_the_short_way_across_pi(void **state
     assert_true(fabs((double)out.eta_d[2] + 170.0 * DEG) < 1e-3);
 }
 
-/* The seed 000 track (m, m, deg), 2 m deep, with depth changes on two legs. */
+/* The [ROV-Walsh] track (m, m, deg), 2 m deep, with depth changes on two legs. */
 static const double seed_wp[6][4] = {{10, 10, 0, 2},   {10, 90, 90, 2}, {30, 90, 0, 5},
                                      {30, 10, 270, 5}, {60, 10, 0, 3},  {60, 90, 90, 3}};
 
@@ -227,7 +227,7 @@ static void test_guidance__rov_seed_track_passes_waypoints_within_limits(void **
     for (int i = 0; i < 6; ++i) {
         assert_true(min_dist[i] < 1e-3);
     }
-    /* Every leg of the seed's track is flown forward at the surge limit, no sway at all. */
+    /* Every leg of the paper's track is flown forward at the surge limit, no sway at all. */
     assert_true(max_bv < 2e-3); /* the heading is within 1e-3 rad of the leg's */
     assert_true(max_bu > 0.99);
     assert_true(fabs((double)out.eta_d[0] - 60.0) < 1e-3 &&

@@ -1,5 +1,5 @@
 /// @file test_minpower.c
-/// Minimum-power allocation (seed 001 eq. 19-25, rudder procedure of section 4) against
+/// Minimum-power allocation ([DP-tanker] eq. 19-25, rudder procedure of section 4) against
 /// independent references from tests/ref/gen_minpower.py: the full KKT system (eq. 22) in
 /// numpy, SLSQP optima with the rudder cone, SLSQP feasibility margins. Plus property tests
 /// over 10k+ random demands and readiness masks, failures, bad input, under-actuation.
@@ -356,7 +356,7 @@ static void test_minpower__rudder_free_variant_is_optimal_and_beats_seed_procedu
         /* The free variant within 1 % of the true constrained optimum (and not below it). */
         assert_true(rf <= 1.01);
         assert_true(rf >= 1.0 - 1e-6 - TOL_COST);
-        /* The free variant never costs more than the seed procedure. */
+        /* The free variant never costs more than the paper procedure. */
         assert_true((double)of.cost <= (double)os.cost * (1.0 + TOL_COST));
         /* The C seed procedure equals the independent numpy version of it. */
         assert_true(fabs((double)os.cost - mpref_rud_seed_cost[k]) <=
@@ -368,7 +368,7 @@ static void test_minpower__rudder_free_variant_is_optimal_and_beats_seed_procedu
     printf("  %d rudder-limited demands: mean cost/opt seed %.5f (worst %.5f), free %.7f "
            "(worst %.7f)\n",
            MPREF_NRUD, sum_s / MPREF_NRUD, worst_s, sum_f / MPREF_NRUD, worst_f);
-    assert_true(sum_s > sum_f); /* the seed procedure is measurably worse on average */
+    assert_true(sum_s > sum_f); /* the paper procedure is measurably worse on average */
 }
 
 static void test_minpower__astern_thrust_only_along_minus_x(void **state)

@@ -1,5 +1,5 @@
 /// @file test_pid.c
-/// PD + windowed anti-windup integral (seed 001 eq. 16) and plain PID (eq. 15): staircase on a
+/// PD + windowed anti-windup integral ([DP-tanker] eq. 16) and plain PID (eq. 15): staircase on a
 /// known error signal against the analytic window integrals, closed loop on a mass-spring-damper
 /// against the analytic steady state, windup under actuator saturation, bad input.
 #include <setjmp.h>

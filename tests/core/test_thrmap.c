@@ -1,5 +1,5 @@
 /// @file test_thrmap.c
-/// Thruster mapping: the bollard-pull law n = sign(F) sqrt(|F|/k) (seed 001 eq. 24-25), azimuth
+/// Thruster mapping: the bollard-pull law n = sign(F) sqrt(|F|/k) ([DP-tanker] eq. 24-25), azimuth
 /// angle atan2 (eq. 18) with reversal instead of a > 90 deg slew, the rudder limits and astern
 /// rule of the main propeller, limits and bad input, and the round trip allocator -> mapping ->
 /// body forces on the tanker of tests/ref/minpower_ref.h.

@@ -1,5 +1,5 @@
 /// @file test_walsh.c
-/// Walsh-matrix thrust allocation (seed 000 eq. 13-16): Walsh matrices against an independent
+/// Walsh-matrix thrust allocation ([ROV-Walsh] eq. 13-16): Walsh matrices against an independent
 /// sequency sort, allocation against numpy pinv (tests/ref/gen_walsh.py -> walsh_ref.h),
 /// failures against pinv of the restricted T, under-actuation against a lexicographic SVD
 /// solution, refusal of non-Walsh layouts, limits, bad input, and the Q31 path against a

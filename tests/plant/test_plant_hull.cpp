@@ -562,7 +562,7 @@ TEST(plant_hull, test_loads__reported_loads_sum_to_mass_times_acceleration)
 
 TEST(plant_hull, test_env__env_one_is_collinear_on_a_head_to_weather_tanker)
 {
-    // seed 001 Env-I: wind, waves and current all from 180 deg; the tanker heading 180 deg
+    // [DP-tanker] Env-I: wind, waves and current all from 180 deg; the tanker heading 180 deg
     // feels surge loads only (no sway force, no yaw moment), all pushing it astern (north)
     Environment e;
     e.current_speed_m_s = 1.1;

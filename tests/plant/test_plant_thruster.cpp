@@ -73,7 +73,7 @@ TEST(plant_thruster, test_thruster__slew_force_follows_rate_limited_actual_angle
         max_side = std::max(max_side, std::fabs(fb.fy_N));
         prev = fb.true_angle_rad;
     }
-    // it pushed sideways at full thrust while passing 90 deg (the seed's azimuth transient)
+    // it pushed sideways at full thrust while passing 90 deg (the paper's azimuth transient)
     EXPECT_NEAR(max_side, 3.9e4 * 2.5 * 2.5, 1e3);
     std::printf("azimuth slew 0 -> 170 deg: max angle rate %.4f deg/s (limit 9), max |force "
                 "direction - actual angle| %.1e rad, max side force %.1f kN of %.1f kN\n",

@@ -1,4 +1,4 @@
-// Scenario loader of hf-plant: the committed scenario files load with the seed's values, and
+// Scenario loader of hf-plant: the committed scenario files load with the paper's values, and
 // each kind of bad file is refused with a message naming the file, the line and the field.
 #include "scenario.hpp"
 

@@ -209,7 +209,7 @@ static void test_vessel_load__shuttle_tanker_has_the_seed_values_in_si(void **st
     assert_near_rel((double)g_v.thr[2].angle_min_rad, -PI);
     assert_near_rel((double)g_v.thr[5].angle_max_rad, 35.0 * PI / 180.0);
     assert_near_rel((double)g_v.thr[5].angle_rate_rad_s, 2.3 * PI / 180.0);
-    /* The seed's worst single failure: power group 1 = No.1 + No.3. */
+    /* the paper's worst single failure: power group 1 = No.1 + No.3. */
     assert_int_equal(hf_vessel_group_mask(&g_v, 1), (1U << 0) | (1U << 2));
 }
 

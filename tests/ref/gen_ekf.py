@@ -22,7 +22,7 @@ import sys
 
 import numpy as np
 
-# The seed's tanker (config/vessels/shuttle_tanker.toml): mass_diag, damp_lin, Tp, zeta.
+# the paper's tanker (config/vessels/shuttle_tanker.toml): mass_diag, damp_lin, Tp, zeta.
 M = np.array([1.92e8, 3.10e8, 1.45e12])
 D = np.array([1.0e6, 4.0e6, 1.0e10])
 TP, ZETA = 8.64, 0.1

@@ -5,12 +5,12 @@ Independent of firmware/core/hf_minpower.c (no code shared, different methods):
   * The tanker's thrusters are read from config/vessels/shuttle_tanker.toml with tomllib.
   * T is built here from the column convention of hf_geometry.h (tunnel: one axial column,
     azimuth / main_rudder: (fx, fy) columns).
-  * Unconstrained minimum power: the FULL (m+3) x (m+3) KKT system of seed 001 eq. 22,
+  * Unconstrained minimum power: the FULL (m+3) x (m+3) KKT system of [DP-tanker] eq. 22,
         [2W  -T^T] [f     ]   [0  ]
         [T    0  ] [lambda] = [tau],   W = diag(1 / max_fwd_j^2),
     solved with numpy.linalg.solve (equilibrated: f in MN, moments in 100 MN m), for the
     tanker, the tanker with power group 1 (No.1 + No.3) failed, and the two-azimuth example
-    of the seed's Fig. 2 (eq. 17).
+    of the paper's Fig. 2 (eq. 17).
   * Rudder-limited optimum: scipy.optimize.minimize(method="SLSQP") on f^T W f with T f = tau,
     the rudder cone |fy| <= tan(35 deg) fx of No.6 as two linear inequalities, and every
     thrust limit (tunnel bounds, azimuth / main magnitude discs). The problem is convex, so
@@ -58,7 +58,7 @@ def load_tanker():
 
 def fig2():
     # Seed Fig. 2 / eq. 17: two azimuths on the centre line, l_x1 ahead of and l_x2 behind the
-    # origin. The seed gives no numbers; these are chosen (documented in docs/minpower.md).
+    # origin. The paper gives no numbers; these are chosen (documented in docs/minpower.md).
     return [dict(id=1, type=2, x=60.0, y=0.0, dir=0.0, fwd=200e3, rev=0.0, k=3.0e4,
                  amin=-np.pi, amax=np.pi, group=1),
             dict(id=2, type=2, x=-40.0, y=0.0, dir=0.0, fwd=300e3, rev=150e3, k=3.0e4,
@@ -380,7 +380,7 @@ def main():
     out.append(c_arr("mpref_f2_tau", f2_tau))
     out.append(c_arr("mpref_f2_f", f2_f))
     out.append("\n/* Rudder-limited demands (No.6's virtual azimuth beyond +-35 deg): SLSQP optimum\n"
-               " * with the rudder cone and all limits, and numpy costs of the seed procedure and\n"
+               " * with the rudder cone and all limits, and numpy costs of the paper procedure and\n"
                " * of the free-magnitude variant. cost = f^T W f, W = diag(1/max_fwd^2). */\n")
     out.append("#define MPREF_NRUD %d\n" % N_RUD)
     out.append(c_arr("mpref_rud_tau", rud_tau))

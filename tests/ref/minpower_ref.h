@@ -561,7 +561,7 @@ static const double mpref_f2_f[64][4] = {
     {-9075.5056206970003, -41554.939935072376, -20419.887646568248, 39939.730217564254}};
 
 /* Rudder-limited demands (No.6's virtual azimuth beyond +-35 deg): SLSQP optimum
- * with the rudder cone and all limits, and numpy costs of the seed procedure and
+ * with the rudder cone and all limits, and numpy costs of the paper procedure and
  * of the free-magnitude variant. cost = f^T W f, W = diag(1/max_fwd^2). */
 #define MPREF_NRUD 24
 static const double mpref_rud_tau[24][3] = {

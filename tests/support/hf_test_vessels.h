@@ -1,5 +1,5 @@
 /// @file hf_test_vessels.h
-/// The two shipped vessels (config/vessels/*.toml: thrusters, power groups, seed 001 Table 2
+/// The two shipped vessels (config/vessels/*.toml: thrusters, power groups, [DP-tanker] Table 2
 /// gains for the tanker) as C builders, for tests and benchmarks that link only the core and
 /// cannot read files. One copy, included by tests/core/test_controller.c and
 /// tests/bench/bench_control.c. Header-only: every function is static inline.

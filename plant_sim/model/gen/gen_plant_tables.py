@@ -215,7 +215,7 @@ def rov():
     out.append("")
     out.append("# 4 DOF surge/sway/heave/yaw. Masses: 100 kg dry, added mass 20/80/100 kg and 10 kg m2 so")
     out.append("# that m - X_udot etc. match the controller's mass_diag [120, 180, 25] and depth mass 200 kg.")
-    out.append("# Linear damping = [vessel] damp_lin. Quadratic damping from the thrust balance at the seed's")
+    out.append("# Linear damping = [vessel] damp_lin. Quadratic damping from the thrust balance at the paper's")
     out.append(f"# top speeds: F = -X_u U - X_uu U^2 with F = the full-thrust force of the X layout, surge")
     out.append(f"# {fx:.1f} N at 1.2 m/s, sway {fy:.1f} N at 0.6 m/s; heave {fz:.0f} N - buoyancy at 0.5 m/s")
     out.append(f"# (assumed); yaw {fn:.1f} N m at 1.0 rad/s (assumed). net_buoyancy_N > 0 floats up.")

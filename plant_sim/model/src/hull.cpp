@@ -1,4 +1,4 @@
-// Hull models: tanker 3 DOF (seed 001 eq. 1-12), ROV 4 DOF.
+// Hull models: tanker 3 DOF ([DP-tanker] eq. 1-12), ROV 4 DOF.
 #include "hfplant/hull.hpp"
 
 #include <cmath>
@@ -46,7 +46,7 @@ void crossflow_integrals(double v, double r, double L, double &i2, double &i6)
 
 void current_body(double speed, double from_rad, double psi, double &uc, double &vc)
 {
-    // the seed's beta_c is the direction the current goes to: beta = from + pi
+    // the paper's beta_c is the direction the current goes to: beta = from + pi
     const double beta = from_rad + kPi;
     uc = speed * std::cos(beta - psi);
     vc = speed * std::sin(beta - psi);
@@ -56,7 +56,7 @@ void current_body(double speed, double from_rad, double psi, double &uc, double 
 
 TankerModel::TankerModel(const TankerParams &p) : p_(p)
 {
-    // eq. 3: M = M_RB + A(0), symmetric (Y_rdot used for N_vdot as in the seed)
+    // eq. 3: M = M_RB + A(0), symmetric (Y_rdot used for N_vdot as in the paper)
     const double m = p.mass_kg;
     m_[0][0] = m - p.x_udot;
     m_[1][1] = m - p.y_vdot;
@@ -131,7 +131,7 @@ StateVec TankerModel::deriv(const StateVec &s, const Force4 &tau, const Environm
     double i2, i6;
     crossflow_integrals(vr, r, L, i2, i6);
     const double kcf = 0.5 * p_.rho_water_kg_m3 * T * p_.cy_crossflow;
-    // loads on the hull (right-hand side): eq. 7 moved across with the seed's eq. 12 signs
+    // loads on the hull (right-hand side): eq. 7 moved across with the paper's eq. 12 signs
     Force4 cur{-q * B * T * cx, -q * L * T * cy - kcf * i2, 0.0, -q * L * L * T * cn - kcf * i6};
     const Force4 wind = wind_load(u, v, psi, env);
     // d/dt of the body-frame current (constant in {e}): M_A nu_c' keeps eq. 2 exact in a

@@ -1,4 +1,4 @@
-// Waves: JONSWAP, discretisation, slow drift (seed 001 eq. 13), WF motion.
+// Waves: JONSWAP, discretisation, slow drift ([DP-tanker] eq. 13), WF motion.
 #include "hfplant/waves.hpp"
 
 #include <algorithm>

@@ -2,7 +2,7 @@
 """Reference vectors for tests/plant (scipy), written to ref_plant.hpp next to this script.
 
 JONSWAP (DNV-RP-C205 form) normalised with scipy.integrate.quad over (0, inf), and the
-cross-flow integrals of seed 001 eq. 10-11 by adaptive quadrature split at the kink.
+cross-flow integrals of [DP-tanker] eq. 10-11 by adaptive quadrature split at the kink.
 Run: /var/cache/holdfast/venv/bin/python tests/plant/ref/gen_ref_plant.py
 """
 import math

@@ -1,5 +1,5 @@
 /// @file hull.hpp
-/// Hull models: the tanker's 3-DOF low-frequency equations (seed 001 eq. 1-12) and the ROV's
+/// Hull models: the tanker's 3-DOF low-frequency equations ([DP-tanker] eq. 1-12) and the ROV's
 /// 4-DOF model, as right-hand sides for the integrator. Exposed for the physics tests.
 #pragma once
 
@@ -14,11 +14,11 @@ namespace hfplant
 /// Integrated state: x, y, z, psi, u, v, w, r (z and w stay 0 for the tanker).
 using StateVec = std::array<double, 8>;
 
-/// Cross-flow drag integrals of seed 001 eq. 10-11 without the factor 1/2 rho T C_y(pi/2):
+/// Cross-flow drag integrals of [DP-tanker] eq. 10-11 without the factor 1/2 rho T C_y(pi/2):
 ///   I2 = int_{-L/2}^{L/2} [(v + x r)|v + x r| - v|v|] dx,
 ///   I6 = int_{-L/2}^{L/2} x [(v + x r)|v + x r| - v|v|] dx,
 /// with the kinematic sign v + x r (a point at x forward moves sideways at v + x r when the
-/// vessel yaws at r; the seed prints v_r - r x for an x axis pointing aft). Exact: the
+/// vessel yaws at r; the paper prints v_r - r x for an x axis pointing aft). Exact: the
 /// integrands are piecewise polynomials of degree 2 and 3, split where v + x r = 0 and each
 /// piece integrated by 2-point Gauss-Legendre. Cost: ~20 flops. NaN in, NaN out.
 void crossflow_integrals(double v_r, double r, double length_m, double &i2, double &i6);

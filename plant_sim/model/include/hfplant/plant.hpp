@@ -1,8 +1,8 @@
 /// @file plant.hpp
 /// Public API of the holdfast plant physics library `hf_plant_model` (C++17).
 ///
-/// One Plant object simulates one vessel: the shuttle tanker of seed 001 in 3 DOF (surge, sway,
-/// yaw; eq. 1-13) or the ROV "Ukwial" of seed 000 in 4 DOF (surge, sway, heave, yaw), with
+/// One Plant object simulates one vessel: the shuttle tanker of [DP-tanker] in 3 DOF (surge, sway,
+/// yaw; eq. 1-13) or the ROV "Ukwial" of [ROV-Walsh] in 4 DOF (surge, sway, heave, yaw), with
 /// current, wind, waves (JONSWAP, 1st-order wave-frequency motion, 2nd-order slow drift),
 /// thruster dynamics and failures, and sensors. The physics and every coefficient are
 /// documented in docs/plant-model.md; the coefficients come from the [plant.*] sections of the
@@ -15,8 +15,8 @@
 ///
 /// Environment directions are the compass direction the phenomenon comes FROM (0 = from
 /// north, pi/2 = from east), the same convention as the scenario files and measurement_t.
-/// The seed's direction angles beta_c, beta_w, beta_wave (eq. 5, 12, 13: u_c = V_c cos(beta_c -
-/// psi)) are the directions the flow GOES TO: beta = from + pi. Env-I of seed 001 (all at
+/// the paper's direction angles beta_c, beta_w, beta_wave (eq. 5, 12, 13: u_c = V_c cos(beta_c -
+/// psi)) are the directions the flow GOES TO: beta = from + pi. Env-I of [DP-tanker] (all at
 /// 180 deg) is collinear in either convention.
 ///
 /// Threading: a Plant is a plain value type; no global state; distinct objects may be used
@@ -46,7 +46,7 @@ class Error : public std::runtime_error
 /// Which model the vessel file selects with [plant] model = "tanker3" | "rov4".
 enum class VesselKind { Tanker3, Rov4 };
 
-/// Slow-drift (2nd-order) wave force model, seed 001 eq. 13.
+/// Slow-drift (2nd-order) wave force model, [DP-tanker] eq. 13.
 enum class SecondOrder {
     None,  ///< no 2nd-order force (mean drift included only with Full / Newman)
     Full,  ///< full double sum over all frequency pairs with the plant QTF (O(N^2) per sample)

@@ -15,7 +15,7 @@ namespace hfplant
 {
 
 /// Force/moment coefficients against the angle of attack gamma in [0, pi] (0 = relative flow
-/// from ahead, pi/2 = from starboard, seed 001 eq. 9), linear interpolation. Port side by
+/// from ahead, pi/2 = from starboard, [DP-tanker] eq. 9), linear interpolation. Port side by
 /// symmetry: C_X(-g) = C_X(g), C_Y(-g) = -C_Y(g), C_N(-g) = -C_N(g). Sign convention of the
 /// seed's eq. 12: the load on the hull is -1/2 rho V^2 [A_x C_X, A_y C_Y, A_y L C_N], so a
 /// drag-like C_X(0) > 0 pushes the hull aft in a head flow.
@@ -26,7 +26,7 @@ struct CoeffTable {
     void eval(double gamma_rad_in, double &cx_out, double &cy_out, double &cn_out) const;
 };
 
-/// Tanker 3 DOF hull (seed 001 eq. 2-12). SNAME signs: added-mass and damping derivatives are
+/// Tanker 3 DOF hull ([DP-tanker] eq. 2-12). SNAME signs: added-mass and damping derivatives are
 /// negative numbers.
 struct TankerParams {
     double rho_water_kg_m3 = 1025.0;
@@ -53,9 +53,9 @@ struct RovParams {
     double net_buoyancy_N = 0.0; ///< buoyancy minus weight, N (> 0: floats up, i.e. -z)
 };
 
-/// Mean wave drift coefficients and the plant QTF (seed 001 eq. 13), separable in heading:
+/// Mean wave drift coefficients and the plant QTF ([DP-tanker] eq. 13), separable in heading:
 /// D_i(omega, psi_r) = h_i(psi_r) d_i(omega), psi_r = angle of wave propagation relative to
-/// the bow (the seed's beta_wave - psi). QTF_i(w_j, w_k) = h_i (d_i(w_j) + d_i(w_k)) / 2 *
+/// the bow (the paper's beta_wave - psi). QTF_i(w_j, w_k) = h_i (d_i(w_j) + d_i(w_k)) / 2 *
 /// sinc(dk L_q / 2) * exp(i dw tau_q), dk = (w_j^2 - w_k^2)/g, dw = w_j - w_k.
 struct DriftParams {
     std::vector<double> omega_rad_s;                ///< increasing

@@ -1,6 +1,6 @@
 /// @file waves.hpp
 /// Irregular long-crested waves: JONSWAP spectrum, its discretisation into N components with
-/// seeded random phases, the 2nd-order slow-drift force of seed 001 eq. 13 (full double sum or
+/// seeded random phases, the 2nd-order slow-drift force of [DP-tanker] eq. 13 (full double sum or
 /// Newman's approximation) and the 1st-order wave-frequency motion (RAO model).
 /// Waves are evaluated at the earth origin (the DP set point); the vessel's excursion from it
 /// (metres) is small against the group wavelengths of the slow drift, see docs/plant-model.md.
