@@ -32,10 +32,10 @@ typedef struct {
 #define HF_PRINTF_LIKE(f, a)
 #endif
 
-static hf_toml_status_t fail_at(parser_t *p, uint32_t line, hf_toml_status_t st, const char *fmt,
+static hf_port_status_t fail_at(parser_t *p, uint32_t line, hf_port_status_t st, const char *fmt,
                                 ...) HF_PRINTF_LIKE(4, 5);
 
-static hf_toml_status_t fail_at(parser_t *p, uint32_t line, hf_toml_status_t st, const char *fmt,
+static hf_port_status_t fail_at(parser_t *p, uint32_t line, hf_port_status_t st, const char *fmt,
                                 ...)
 {
     if (p->err != NULL && p->err_len > 0) {
@@ -50,7 +50,7 @@ static hf_toml_status_t fail_at(parser_t *p, uint32_t line, hf_toml_status_t st,
     return st;
 }
 
-#define FAIL(p, ...) fail_at((p), (p)->line, HF_TOML_E_SYNTAX, __VA_ARGS__)
+#define FAIL(p, ...) fail_at((p), (p)->line, HF_PORT_E_SYNTAX, __VA_ARGS__)
 
 static const char *pool_str(const hf_toml_doc_t *doc, uint32_t off)
 {
@@ -105,7 +105,7 @@ static bool is_ctrl(int c)
 }
 
 /// Skip a comment (cursor on '#') up to, not including, the line end.
-static hf_toml_status_t skip_comment(parser_t *p)
+static hf_port_status_t skip_comment(parser_t *p)
 {
     p->i++;
     while (p->i < p->n && !at_eol(p)) {
@@ -114,21 +114,21 @@ static hf_toml_status_t skip_comment(parser_t *p)
         }
         p->i++;
     }
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
 /// After a statement: optional spaces and comment, then a line end or the end of the text.
-static hf_toml_status_t end_statement(parser_t *p)
+static hf_port_status_t end_statement(parser_t *p)
 {
     skip_ws(p);
     if (peek(p, 0) == '#') {
-        hf_toml_status_t st = skip_comment(p);
-        if (st != HF_TOML_OK) {
+        hf_port_status_t st = skip_comment(p);
+        if (st != HF_PORT_OK) {
             return st;
         }
     }
     if (p->i >= p->n) {
-        return HF_TOML_OK;
+        return HF_PORT_OK;
     }
     if (!at_eol(p)) {
         int c = peek(p, 0);
@@ -138,10 +138,10 @@ static hf_toml_status_t end_statement(parser_t *p)
         return FAIL(p, "expected the end of the line, found byte 0x%02x", (unsigned)c);
     }
     eat_eol(p);
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
-static hf_toml_status_t parse_bare_key(parser_t *p, char *out, size_t cap, size_t *len)
+static hf_port_status_t parse_bare_key(parser_t *p, char *out, size_t cap, size_t *len)
 {
     size_t k = 0;
     if (peek(p, 0) == '"' || peek(p, 0) == '\'') {
@@ -165,7 +165,7 @@ static hf_toml_status_t parse_bare_key(parser_t *p, char *out, size_t cap, size_
     }
     out[k] = '\0';
     *len = k;
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
 /* ---- tables ------------------------------------------------------------------------------- */
@@ -191,7 +191,7 @@ static const hf_toml_entry_t *find_entry(const hf_toml_doc_t *doc, int32_t t, co
 }
 
 /// A table `name` would collide with a key of the same name in its parent table.
-static hf_toml_status_t check_key_collision(parser_t *p, const char *name)
+static hf_port_status_t check_key_collision(parser_t *p, const char *name)
 {
     const char *dot = strrchr(name, '.');
     char parent[NAME_MAX_LEN];
@@ -212,20 +212,20 @@ static hf_toml_status_t check_key_collision(parser_t *p, const char *name)
                         (unsigned)e->line);
         }
     }
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
-static hf_toml_status_t new_table(parser_t *p, const char *name, uint32_t line, int32_t aot_index,
+static hf_port_status_t new_table(parser_t *p, const char *name, uint32_t line, int32_t aot_index,
                                   bool implicit, int32_t *out)
 {
     hf_toml_doc_t *doc = p->doc;
     if (doc->n_tables >= HF_TOML_MAX_TABLES) {
-        return fail_at(p, p->line, HF_TOML_E_CAPACITY, "more than %u tables",
+        return fail_at(p, p->line, HF_PORT_E_CAPACITY, "more than %u tables",
                        (unsigned)HF_TOML_MAX_TABLES);
     }
     uint32_t off;
     if (!pool_add(doc, name, strlen(name), &off)) {
-        return fail_at(p, p->line, HF_TOML_E_CAPACITY, "string pool of %u bytes exhausted",
+        return fail_at(p, p->line, HF_PORT_E_CAPACITY, "string pool of %u bytes exhausted",
                        (unsigned)HF_TOML_STRPOOL_BYTES);
     }
     hf_toml_table_t *t = &doc->tables[doc->n_tables];
@@ -235,16 +235,16 @@ static hf_toml_status_t new_table(parser_t *p, const char *name, uint32_t line, 
     t->implicit = implicit;
     *out = (int32_t)doc->n_tables;
     doc->n_tables++;
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
-static hf_toml_status_t parse_header(parser_t *p)
+static hf_port_status_t parse_header(parser_t *p)
 {
     const uint32_t line = p->line;
     bool aot = false;
     char name[NAME_MAX_LEN];
     size_t nlen = 0;
-    hf_toml_status_t st;
+    hf_port_status_t st;
 
     p->i++; /* '[' */
     if (peek(p, 0) == '[') {
@@ -256,7 +256,7 @@ static hf_toml_status_t parse_header(parser_t *p)
         char part[NAME_MAX_LEN];
         size_t plen = 0;
         st = parse_bare_key(p, part, sizeof part, &plen);
-        if (st != HF_TOML_OK) {
+        if (st != HF_PORT_OK) {
             return st;
         }
         if (nlen + plen + 2U > sizeof name) {
@@ -299,11 +299,11 @@ static hf_toml_status_t parse_header(parser_t *p)
         }
         if (t < 0) {
             st = check_key_collision(p, prefix);
-            if (st != HF_TOML_OK) {
+            if (st != HF_PORT_OK) {
                 return st;
             }
             st = new_table(p, prefix, 0, -1, true, &t);
-            if (st != HF_TOML_OK) {
+            if (st != HF_PORT_OK) {
                 return st;
             }
         }
@@ -323,12 +323,12 @@ static hf_toml_status_t parse_header(parser_t *p)
         }
         if (t < 0) {
             st = check_key_collision(p, name);
-            if (st != HF_TOML_OK) {
+            if (st != HF_PORT_OK) {
                 return st;
             }
         }
         st = new_table(p, name, line, count, false, &p->cur);
-        if (st != HF_TOML_OK) {
+        if (st != HF_PORT_OK) {
             return st;
         }
     } else {
@@ -347,11 +347,11 @@ static hf_toml_status_t parse_header(parser_t *p)
             p->cur = t;
         } else {
             st = check_key_collision(p, name);
-            if (st != HF_TOML_OK) {
+            if (st != HF_PORT_OK) {
                 return st;
             }
             st = new_table(p, name, line, -1, false, &p->cur);
-            if (st != HF_TOML_OK) {
+            if (st != HF_PORT_OK) {
                 return st;
             }
         }
@@ -383,7 +383,7 @@ static bool scan_digits(const char *tok, size_t *k, char *buf, size_t *b)
 }
 
 /// Parse a number token at the cursor into e (type, num, i64).
-static hf_toml_status_t parse_number(parser_t *p, hf_toml_entry_t *e)
+static hf_port_status_t parse_number(parser_t *p, hf_toml_entry_t *e)
 {
     char tok[NUM_MAX_LEN] = {0};
     size_t tl = 0;
@@ -424,7 +424,7 @@ static hf_toml_status_t parse_number(parser_t *p, hf_toml_entry_t *e)
         } else {
             e->num = sign < 0 ? -(double)NAN : (double)NAN;
         }
-        return HF_TOML_OK;
+        return HF_PORT_OK;
     }
     if (strchr(tok, ':') != NULL ||
         (tl >= 5 && is_digit((unsigned char)tok[0]) && tok[4] == '-' && sign == 0)) {
@@ -482,7 +482,7 @@ static hf_toml_status_t parse_number(parser_t *p, hf_toml_entry_t *e)
         e->i64 = (int64_t)v;
         e->num = (double)v;
     }
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
 static int hexval(int c)
@@ -509,7 +509,7 @@ static bool pool_put(hf_toml_doc_t *doc, size_t *w, char c)
     return true;
 }
 
-static hf_toml_status_t parse_string(parser_t *p, hf_toml_entry_t *e)
+static hf_port_status_t parse_string(parser_t *p, hf_toml_entry_t *e)
 {
     hf_toml_doc_t *doc = p->doc;
     const char q = p->s[p->i];
@@ -620,31 +620,31 @@ static hf_toml_status_t parse_string(parser_t *p, hf_toml_entry_t *e)
     e->type = HF_TOML_STRING;
     e->str = doc->pool_used;
     doc->pool_used = (uint32_t)(w + 1U);
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 full:
-    return fail_at(p, p->line, HF_TOML_E_CAPACITY, "string pool of %u bytes exhausted",
+    return fail_at(p, p->line, HF_PORT_E_CAPACITY, "string pool of %u bytes exhausted",
                    (unsigned)HF_TOML_STRPOOL_BYTES);
 }
 
 /// Inside an array: skip spaces, line ends and comments.
-static hf_toml_status_t skip_array_space(parser_t *p)
+static hf_port_status_t skip_array_space(parser_t *p)
 {
     for (;;) {
         skip_ws(p);
         if (peek(p, 0) == '#') {
-            hf_toml_status_t st = skip_comment(p);
-            if (st != HF_TOML_OK) {
+            hf_port_status_t st = skip_comment(p);
+            if (st != HF_PORT_OK) {
                 return st;
             }
         } else if (at_eol(p)) {
             eat_eol(p);
         } else {
-            return HF_TOML_OK;
+            return HF_PORT_OK;
         }
     }
 }
 
-static hf_toml_status_t parse_array(parser_t *p, hf_toml_entry_t *e)
+static hf_port_status_t parse_array(parser_t *p, hf_toml_entry_t *e)
 {
     hf_toml_doc_t *doc = p->doc;
     const uint32_t open_line = p->line;
@@ -653,17 +653,17 @@ static hf_toml_status_t parse_array(parser_t *p, hf_toml_entry_t *e)
     e->arr_off = doc->n_numbers;
     e->arr_len = 0;
     for (;;) {
-        hf_toml_status_t st = skip_array_space(p);
-        if (st != HF_TOML_OK) {
+        hf_port_status_t st = skip_array_space(p);
+        if (st != HF_PORT_OK) {
             return st;
         }
         int c = peek(p, 0);
         if (c == ']') {
             p->i++;
-            return HF_TOML_OK;
+            return HF_PORT_OK;
         }
         if (c < 0) {
-            return fail_at(p, open_line, HF_TOML_E_SYNTAX, "array opened here is never closed");
+            return fail_at(p, open_line, HF_PORT_E_SYNTAX, "array opened here is never closed");
         }
         if (c == '[' || c == '{' || c == '"' || c == '\'' || c == 't' || c == 'f') {
             return FAIL(p, "arrays may hold numbers only (nested arrays, strings, booleans and "
@@ -672,17 +672,17 @@ static hf_toml_status_t parse_array(parser_t *p, hf_toml_entry_t *e)
         hf_toml_entry_t v;
         memset(&v, 0, sizeof v);
         st = parse_number(p, &v);
-        if (st != HF_TOML_OK) {
+        if (st != HF_PORT_OK) {
             return st;
         }
         if (doc->n_numbers >= HF_TOML_MAX_ARRAY_NUMBERS) {
-            return fail_at(p, p->line, HF_TOML_E_CAPACITY, "more than %u array numbers",
+            return fail_at(p, p->line, HF_PORT_E_CAPACITY, "more than %u array numbers",
                            (unsigned)HF_TOML_MAX_ARRAY_NUMBERS);
         }
         doc->numbers[doc->n_numbers++] = v.num;
         e->arr_len++;
         st = skip_array_space(p);
-        if (st != HF_TOML_OK) {
+        if (st != HF_PORT_OK) {
             return st;
         }
         c = peek(p, 0);
@@ -690,21 +690,21 @@ static hf_toml_status_t parse_array(parser_t *p, hf_toml_entry_t *e)
             p->i++;
         } else if (c != ']') {
             if (c < 0) {
-                return fail_at(p, open_line, HF_TOML_E_SYNTAX, "array opened here is never closed");
+                return fail_at(p, open_line, HF_PORT_E_SYNTAX, "array opened here is never closed");
             }
             return FAIL(p, "expected ',' or ']' in an array");
         }
     }
 }
 
-static hf_toml_status_t parse_keyval(parser_t *p)
+static hf_port_status_t parse_keyval(parser_t *p)
 {
     hf_toml_doc_t *doc = p->doc;
     const uint32_t line = p->line;
     char key[NAME_MAX_LEN];
     size_t klen = 0;
-    hf_toml_status_t st = parse_bare_key(p, key, sizeof key, &klen);
-    if (st != HF_TOML_OK) {
+    hf_port_status_t st = parse_bare_key(p, key, sizeof key, &klen);
+    if (st != HF_PORT_OK) {
         return st;
     }
     skip_ws(p);
@@ -736,7 +736,7 @@ static hf_toml_status_t parse_keyval(parser_t *p)
         }
     }
     if (doc->n_entries >= HF_TOML_MAX_ENTRIES) {
-        return fail_at(p, line, HF_TOML_E_CAPACITY, "more than %u keys",
+        return fail_at(p, line, HF_PORT_E_CAPACITY, "more than %u keys",
                        (unsigned)HF_TOML_MAX_ENTRIES);
     }
     hf_toml_entry_t e;
@@ -744,7 +744,7 @@ static hf_toml_status_t parse_keyval(parser_t *p)
     e.table = p->cur;
     e.line = line;
     if (!pool_add(doc, key, klen, &e.key)) {
-        return fail_at(p, line, HF_TOML_E_CAPACITY, "string pool of %u bytes exhausted",
+        return fail_at(p, line, HF_PORT_E_CAPACITY, "string pool of %u bytes exhausted",
                        (unsigned)HF_TOML_STRPOOL_BYTES);
     }
 
@@ -762,14 +762,14 @@ static hf_toml_status_t parse_keyval(parser_t *p)
             e.type = HF_TOML_BOOL;
             e.b = c == 't';
             p->i += wl;
-            st = HF_TOML_OK;
+            st = HF_PORT_OK;
         } else {
             st = parse_number(p, &e); /* reports the token */
         }
     } else {
         st = parse_number(p, &e);
     }
-    if (st != HF_TOML_OK) {
+    if (st != HF_PORT_OK) {
         return st;
     }
     doc->entries[doc->n_entries++] = e;
@@ -777,13 +777,13 @@ static hf_toml_status_t parse_keyval(parser_t *p)
 }
 
 /// Whole-text UTF-8 check (TOML files are UTF-8; tomllib refuses anything else).
-static hf_toml_status_t check_utf8(parser_t *p)
+static hf_port_status_t check_utf8(parser_t *p)
 {
     uint32_t line = 1;
     size_t i = 0;
     if (p->n >= 3 && (unsigned char)p->s[0] == 0xEF && (unsigned char)p->s[1] == 0xBB &&
         (unsigned char)p->s[2] == 0xBF) {
-        return fail_at(p, 1, HF_TOML_E_SYNTAX, "byte-order mark at the start of the file");
+        return fail_at(p, 1, HF_PORT_E_SYNTAX, "byte-order mark at the start of the file");
     }
     while (i < p->n) {
         const unsigned char c = (unsigned char)p->s[i];
@@ -805,28 +805,28 @@ static hf_toml_status_t check_utf8(parser_t *p)
             extra = 3;
             cp = c & 0x07U;
         } else {
-            return fail_at(p, line, HF_TOML_E_SYNTAX, "invalid UTF-8 byte 0x%02x", (unsigned)c);
+            return fail_at(p, line, HF_PORT_E_SYNTAX, "invalid UTF-8 byte 0x%02x", (unsigned)c);
         }
         if (i + extra >= p->n) {
-            return fail_at(p, line, HF_TOML_E_SYNTAX, "truncated UTF-8 sequence");
+            return fail_at(p, line, HF_PORT_E_SYNTAX, "truncated UTF-8 sequence");
         }
         for (size_t j = 1; j <= extra; ++j) {
             const unsigned char cc = (unsigned char)p->s[i + j];
             if ((cc & 0xC0U) != 0x80U) {
-                return fail_at(p, line, HF_TOML_E_SYNTAX, "invalid UTF-8 sequence");
+                return fail_at(p, line, HF_PORT_E_SYNTAX, "invalid UTF-8 sequence");
             }
             cp = (cp << 6) | (cc & 0x3FU);
         }
         static const uint32_t min_cp[4] = {0, 0x80U, 0x800U, 0x10000U};
         if (cp < min_cp[extra] || cp > 0x10FFFFU || (cp >= 0xD800U && cp <= 0xDFFFU)) {
-            return fail_at(p, line, HF_TOML_E_SYNTAX, "invalid UTF-8 sequence");
+            return fail_at(p, line, HF_PORT_E_SYNTAX, "invalid UTF-8 sequence");
         }
         i += extra + 1U;
     }
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
-hf_toml_status_t hf_toml_parse(hf_toml_doc_t *doc, const char *text, size_t len,
+hf_port_status_t hf_toml_parse(hf_toml_doc_t *doc, const char *text, size_t len,
                                const char *source_name, char *err, size_t err_len)
 {
     if (err != NULL && err_len > 0) {
@@ -836,7 +836,7 @@ hf_toml_status_t hf_toml_parse(hf_toml_doc_t *doc, const char *text, size_t len,
         if (err != NULL && err_len > 0) {
             (void)snprintf(err, err_len, "hf_toml_parse: NULL argument");
         }
-        return HF_TOML_E_ARG;
+        return HF_PORT_E_ARG;
     }
     (void)snprintf(doc->source, sizeof doc->source, "%s",
                    source_name != NULL ? source_name : "<string>");
@@ -861,8 +861,8 @@ hf_toml_status_t hf_toml_parse(hf_toml_doc_t *doc, const char *text, size_t len,
     p.err = err;
     p.err_len = err_len;
 
-    hf_toml_status_t st = check_utf8(&p);
-    while (st == HF_TOML_OK && p.i < p.n) {
+    hf_port_status_t st = check_utf8(&p);
+    while (st == HF_PORT_OK && p.i < p.n) {
         skip_ws(&p);
         int c = peek(&p, 0);
         if (c < 0) {
@@ -885,7 +885,7 @@ hf_toml_status_t hf_toml_parse(hf_toml_doc_t *doc, const char *text, size_t len,
     return st;
 }
 
-hf_toml_status_t hf_toml_load(hf_toml_doc_t *doc, const char *path, char *err, size_t err_len)
+hf_port_status_t hf_toml_load(hf_toml_doc_t *doc, const char *path, char *err, size_t err_len)
 {
     if (err != NULL && err_len > 0) {
         err[0] = '\0';
@@ -894,14 +894,14 @@ hf_toml_status_t hf_toml_load(hf_toml_doc_t *doc, const char *path, char *err, s
         if (err != NULL && err_len > 0) {
             (void)snprintf(err, err_len, "hf_toml_load: NULL argument");
         }
-        return HF_TOML_E_ARG;
+        return HF_PORT_E_ARG;
     }
     FILE *f = fopen(path, "rb");
     if (f == NULL) {
         if (err != NULL && err_len > 0) {
             (void)snprintf(err, err_len, "%s: cannot open: %s", path, strerror(errno));
         }
-        return HF_TOML_E_IO;
+        return HF_PORT_E_IO;
     }
     char *buf = malloc((size_t)HF_TOML_MAX_FILE_BYTES + 1U);
     if (buf == NULL) {
@@ -909,23 +909,23 @@ hf_toml_status_t hf_toml_load(hf_toml_doc_t *doc, const char *path, char *err, s
         if (err != NULL && err_len > 0) {
             (void)snprintf(err, err_len, "%s: out of memory", path);
         }
-        return HF_TOML_E_IO;
+        return HF_PORT_E_NOMEM;
     }
     size_t n = fread(buf, 1, (size_t)HF_TOML_MAX_FILE_BYTES + 1U, f);
     const bool bad = ferror(f) != 0;
     (void)fclose(f);
-    hf_toml_status_t st;
+    hf_port_status_t st;
     if (bad) {
         if (err != NULL && err_len > 0) {
             (void)snprintf(err, err_len, "%s: read error (is it a directory?)", path);
         }
-        st = HF_TOML_E_IO;
+        st = HF_PORT_E_IO;
     } else if (n > (size_t)HF_TOML_MAX_FILE_BYTES) {
         if (err != NULL && err_len > 0) {
             (void)snprintf(err, err_len, "%s: larger than %ld bytes", path,
                            (long)HF_TOML_MAX_FILE_BYTES);
         }
-        st = HF_TOML_E_IO;
+        st = HF_PORT_E_CAPACITY;
     } else {
         st = hf_toml_parse(doc, buf, n, path, err, err_len);
     }
@@ -1043,88 +1043,88 @@ const hf_toml_entry_t *hf_toml_get(const hf_toml_doc_t *doc, int32_t t, const ch
     return find_entry(doc, t, key);
 }
 
-static hf_toml_status_t lookup(const hf_toml_doc_t *doc, int32_t t, const char *key,
+static hf_port_status_t lookup(const hf_toml_doc_t *doc, int32_t t, const char *key,
                                const hf_toml_entry_t **e)
 {
     if (!valid_table(doc, t) || key == NULL) {
-        return HF_TOML_E_ARG;
+        return HF_PORT_E_ARG;
     }
     *e = find_entry(doc, t, key);
-    return *e != NULL ? HF_TOML_OK : HF_TOML_E_MISSING;
+    return *e != NULL ? HF_PORT_OK : HF_PORT_E_MISSING;
 }
 
-hf_toml_status_t hf_toml_get_number(const hf_toml_doc_t *doc, int32_t t, const char *key,
+hf_port_status_t hf_toml_get_number(const hf_toml_doc_t *doc, int32_t t, const char *key,
                                     double *out)
 {
     const hf_toml_entry_t *e = NULL;
-    hf_toml_status_t st = lookup(doc, t, key, &e);
-    if (st != HF_TOML_OK || out == NULL) {
-        return out == NULL ? HF_TOML_E_ARG : st;
+    hf_port_status_t st = lookup(doc, t, key, &e);
+    if (st != HF_PORT_OK || out == NULL) {
+        return out == NULL ? HF_PORT_E_ARG : st;
     }
     if (e->type != HF_TOML_INT && e->type != HF_TOML_FLOAT) {
-        return HF_TOML_E_TYPE;
+        return HF_PORT_E_TYPE;
     }
     *out = e->num;
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
-hf_toml_status_t hf_toml_get_int(const hf_toml_doc_t *doc, int32_t t, const char *key, int64_t *out)
+hf_port_status_t hf_toml_get_int(const hf_toml_doc_t *doc, int32_t t, const char *key, int64_t *out)
 {
     const hf_toml_entry_t *e = NULL;
-    hf_toml_status_t st = lookup(doc, t, key, &e);
-    if (st != HF_TOML_OK || out == NULL) {
-        return out == NULL ? HF_TOML_E_ARG : st;
+    hf_port_status_t st = lookup(doc, t, key, &e);
+    if (st != HF_PORT_OK || out == NULL) {
+        return out == NULL ? HF_PORT_E_ARG : st;
     }
     if (e->type != HF_TOML_INT) {
-        return HF_TOML_E_TYPE;
+        return HF_PORT_E_TYPE;
     }
     *out = e->i64;
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
-hf_toml_status_t hf_toml_get_bool(const hf_toml_doc_t *doc, int32_t t, const char *key, bool *out)
+hf_port_status_t hf_toml_get_bool(const hf_toml_doc_t *doc, int32_t t, const char *key, bool *out)
 {
     const hf_toml_entry_t *e = NULL;
-    hf_toml_status_t st = lookup(doc, t, key, &e);
-    if (st != HF_TOML_OK || out == NULL) {
-        return out == NULL ? HF_TOML_E_ARG : st;
+    hf_port_status_t st = lookup(doc, t, key, &e);
+    if (st != HF_PORT_OK || out == NULL) {
+        return out == NULL ? HF_PORT_E_ARG : st;
     }
     if (e->type != HF_TOML_BOOL) {
-        return HF_TOML_E_TYPE;
+        return HF_PORT_E_TYPE;
     }
     *out = e->b;
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
-hf_toml_status_t hf_toml_get_string(const hf_toml_doc_t *doc, int32_t t, const char *key,
+hf_port_status_t hf_toml_get_string(const hf_toml_doc_t *doc, int32_t t, const char *key,
                                     const char **out)
 {
     const hf_toml_entry_t *e = NULL;
-    hf_toml_status_t st = lookup(doc, t, key, &e);
-    if (st != HF_TOML_OK || out == NULL) {
-        return out == NULL ? HF_TOML_E_ARG : st;
+    hf_port_status_t st = lookup(doc, t, key, &e);
+    if (st != HF_PORT_OK || out == NULL) {
+        return out == NULL ? HF_PORT_E_ARG : st;
     }
     if (e->type != HF_TOML_STRING) {
-        return HF_TOML_E_TYPE;
+        return HF_PORT_E_TYPE;
     }
     *out = pool_str(doc, e->str);
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
-hf_toml_status_t hf_toml_get_array(const hf_toml_doc_t *doc, int32_t t, const char *key,
+hf_port_status_t hf_toml_get_array(const hf_toml_doc_t *doc, int32_t t, const char *key,
                                    const double **vals, uint32_t *n)
 {
     const hf_toml_entry_t *e = NULL;
-    hf_toml_status_t st = lookup(doc, t, key, &e);
-    if (st != HF_TOML_OK || vals == NULL || n == NULL) {
-        return (vals == NULL || n == NULL) ? HF_TOML_E_ARG : st;
+    hf_port_status_t st = lookup(doc, t, key, &e);
+    if (st != HF_PORT_OK || vals == NULL || n == NULL) {
+        return (vals == NULL || n == NULL) ? HF_PORT_E_ARG : st;
     }
     if (e->type != HF_TOML_ARRAY) {
-        return HF_TOML_E_TYPE;
+        return HF_PORT_E_TYPE;
     }
     *vals = &doc->numbers[e->arr_off];
     *n = e->arr_len;
-    return HF_TOML_OK;
+    return HF_PORT_OK;
 }
 
 uint32_t hf_toml_key_line(const hf_toml_doc_t *doc, int32_t t, const char *key)

@@ -30,6 +30,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "hf_port_status.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -45,16 +47,23 @@ extern "C" {
 /// Largest file hf_toml_load reads, bytes.
 #define HF_TOML_MAX_FILE_BYTES (1024L * 1024L)
 
-/// Result codes (0 ok, negative errors).
-typedef enum {
-    HF_TOML_OK = 0,
-    HF_TOML_E_SYNTAX = -1,   ///< not in the accepted subset / not valid TOML
-    HF_TOML_E_IO = -2,       ///< the file cannot be opened or read, or is too large
-    HF_TOML_E_CAPACITY = -3, ///< a compile-time capacity above is exceeded
-    HF_TOML_E_MISSING = -4,  ///< lookup: no such table or key
-    HF_TOML_E_TYPE = -5,     ///< lookup: the value has another type
-    HF_TOML_E_ARG = -6       ///< a NULL pointer or an invalid table index
-} hf_toml_status_t;
+/// Results are hf_port_status_t (hf_port_status.h), the port's one status type: HF_PORT_OK;
+/// HF_PORT_E_SYNTAX (not in the accepted subset / not valid TOML); HF_PORT_E_IO (the file cannot
+/// be opened or read); HF_PORT_E_NOMEM (no memory for the file buffer); HF_PORT_E_CAPACITY (a
+/// compile-time capacity above is exceeded, the file size included); HF_PORT_E_MISSING (lookup:
+/// no such table or key); HF_PORT_E_TYPE (lookup: the value has another type); HF_PORT_E_ARG (a
+/// NULL pointer or an invalid table index).
+///
+/// Deprecated names of the former TOML-only codes, kept while plant_sim still uses them; use the
+/// HF_PORT_ names. (Their values changed with the merge: compare by name, never by number.)
+typedef hf_port_status_t hf_toml_status_t;
+#define HF_TOML_OK         HF_PORT_OK
+#define HF_TOML_E_SYNTAX   HF_PORT_E_SYNTAX
+#define HF_TOML_E_IO       HF_PORT_E_IO
+#define HF_TOML_E_CAPACITY HF_PORT_E_CAPACITY
+#define HF_TOML_E_MISSING  HF_PORT_E_MISSING
+#define HF_TOML_E_TYPE     HF_PORT_E_TYPE
+#define HF_TOML_E_ARG      HF_PORT_E_ARG
 
 /// Value types.
 typedef enum {
@@ -104,12 +113,15 @@ typedef struct {
 /// `source_name` (may be NULL) is used as the file name in messages. On error, err receives
 /// "source:line: what is wrong" (truncated to err_len, always NUL-terminated if err_len > 0)
 /// and doc holds what was parsed before the error. Cost: O(len * entries) for duplicate checks.
-hf_toml_status_t hf_toml_parse(hf_toml_doc_t *doc, const char *text, size_t len,
+hf_port_status_t hf_toml_parse(hf_toml_doc_t *doc, const char *text, size_t len,
                                const char *source_name, char *err, size_t err_len);
 
-/// Read the file at path and parse it (see hf_toml_parse). I/O errors report
-/// "path: cannot open: <strerror>" and return HF_TOML_E_IO.
-hf_toml_status_t hf_toml_load(hf_toml_doc_t *doc, const char *path, char *err, size_t err_len);
+/// Read the file at path and parse it (see hf_toml_parse). Besides the parse results it returns
+/// HF_PORT_E_IO for a file that cannot be opened or read ("path: cannot open: <strerror>",
+/// "path: read error (is it a directory?)"), HF_PORT_E_CAPACITY for a file larger than
+/// HF_TOML_MAX_FILE_BYTES, HF_PORT_E_NOMEM if the file buffer cannot be allocated and
+/// HF_PORT_E_ARG for a NULL doc or path.
+hf_port_status_t hf_toml_load(hf_toml_doc_t *doc, const char *path, char *err, size_t err_len);
 
 /// Index of the plain (non-array) table with this full dotted name ("" = root, always 0),
 /// including implicit tables; -1 if there is none or the name is an array of tables.
@@ -139,20 +151,20 @@ const char *hf_toml_key_at(const hf_toml_doc_t *doc, int32_t t, uint32_t i, uint
 /// The entry of key in table t, or NULL.
 const hf_toml_entry_t *hf_toml_get(const hf_toml_doc_t *doc, int32_t t, const char *key);
 
-/// Number (integer or float, inf/nan included) of key in table t. Returns HF_TOML_E_MISSING,
-/// HF_TOML_E_TYPE (not a number) or HF_TOML_E_ARG; *out is untouched on error.
-hf_toml_status_t hf_toml_get_number(const hf_toml_doc_t *doc, int32_t t, const char *key,
+/// Number (integer or float, inf/nan included) of key in table t. Returns HF_PORT_E_MISSING,
+/// HF_PORT_E_TYPE (not a number) or HF_PORT_E_ARG; *out is untouched on error.
+hf_port_status_t hf_toml_get_number(const hf_toml_doc_t *doc, int32_t t, const char *key,
                                     double *out);
-/// Integer literal of key in table t (a float such as 1.0 is HF_TOML_E_TYPE).
-hf_toml_status_t hf_toml_get_int(const hf_toml_doc_t *doc, int32_t t, const char *key,
+/// Integer literal of key in table t (a float such as 1.0 is HF_PORT_E_TYPE).
+hf_port_status_t hf_toml_get_int(const hf_toml_doc_t *doc, int32_t t, const char *key,
                                  int64_t *out);
 /// Boolean of key in table t.
-hf_toml_status_t hf_toml_get_bool(const hf_toml_doc_t *doc, int32_t t, const char *key, bool *out);
+hf_port_status_t hf_toml_get_bool(const hf_toml_doc_t *doc, int32_t t, const char *key, bool *out);
 /// String of key in table t; *out points into the document (valid while doc lives).
-hf_toml_status_t hf_toml_get_string(const hf_toml_doc_t *doc, int32_t t, const char *key,
+hf_port_status_t hf_toml_get_string(const hf_toml_doc_t *doc, int32_t t, const char *key,
                                     const char **out);
 /// Array of numbers of key in table t; *vals points into the document, *n is its length.
-hf_toml_status_t hf_toml_get_array(const hf_toml_doc_t *doc, int32_t t, const char *key,
+hf_port_status_t hf_toml_get_array(const hf_toml_doc_t *doc, int32_t t, const char *key,
                                    const double **vals, uint32_t *n);
 
 /// Line of key in table t, or 0 if absent.

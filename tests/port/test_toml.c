@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <cmocka.h>
 
@@ -54,11 +55,11 @@ static void test_toml__good_fixtures_match_tomllib(void **state)
     for (size_t g = 0; g < HF_TOML_REF_N_GOOD; ++g) {
         char path[512];
         (void)snprintf(path, sizeof path, "%s%s", FIXTURES, hf_toml_ref_good_files[g]);
-        hf_toml_status_t st = hf_toml_load(&g_doc, path, g_err, sizeof g_err);
-        if (st != HF_TOML_OK) {
+        hf_port_status_t st = hf_toml_load(&g_doc, path, g_err, sizeof g_err);
+        if (st != HF_PORT_OK) {
             print_error("%s\n", g_err);
         }
-        assert_int_equal(st, HF_TOML_OK);
+        assert_int_equal(st, HF_PORT_OK);
         assert_string_equal(g_err, "");
         uint32_t n_ref = 0;
         for (size_t i = 0; i < HF_TOML_REF_N_ENTRIES; ++i) {
@@ -81,25 +82,25 @@ static void test_toml__good_fixtures_match_tomllib(void **state)
             switch (r->type) {
             case HF_TOML_INT: {
                 int64_t v = 0;
-                assert_int_equal(hf_toml_get_int(&g_doc, t, r->key, &v), HF_TOML_OK);
+                assert_int_equal(hf_toml_get_int(&g_doc, t, r->key, &v), HF_PORT_OK);
                 assert_true(v == (int64_t)r->i64);
                 break;
             }
             case HF_TOML_FLOAT: {
                 double v = 0.0;
-                assert_int_equal(hf_toml_get_number(&g_doc, t, r->key, &v), HF_TOML_OK);
+                assert_int_equal(hf_toml_get_number(&g_doc, t, r->key, &v), HF_PORT_OK);
                 check_num(v, r->kind, r->num);
                 break;
             }
             case HF_TOML_BOOL: {
                 bool v = false;
-                assert_int_equal(hf_toml_get_bool(&g_doc, t, r->key, &v), HF_TOML_OK);
+                assert_int_equal(hf_toml_get_bool(&g_doc, t, r->key, &v), HF_PORT_OK);
                 assert_int_equal(v ? 1 : 0, (int)r->i64);
                 break;
             }
             case HF_TOML_STRING: {
                 const char *v = NULL;
-                assert_int_equal(hf_toml_get_string(&g_doc, t, r->key, &v), HF_TOML_OK);
+                assert_int_equal(hf_toml_get_string(&g_doc, t, r->key, &v), HF_PORT_OK);
                 assert_int_equal(strlen(v), r->str_len);
                 assert_memory_equal(v, r->str, r->str_len);
                 break;
@@ -107,7 +108,7 @@ static void test_toml__good_fixtures_match_tomllib(void **state)
             default: {
                 const double *v = NULL;
                 uint32_t n = 0;
-                assert_int_equal(hf_toml_get_array(&g_doc, t, r->key, &v, &n), HF_TOML_OK);
+                assert_int_equal(hf_toml_get_array(&g_doc, t, r->key, &v, &n), HF_PORT_OK);
                 assert_int_equal(n, r->arr_len);
                 for (uint32_t k = 0; k < n; ++k) {
                     check_num(v[k], hf_toml_ref_arr_kind[r->arr_off + k],
@@ -129,20 +130,20 @@ static void test_toml__bad_fixtures_report_file_line_and_reason(void **state)
         const hf_toml_ref_bad_t *b = &hf_toml_ref_bad[i];
         char path[512], want[600];
         (void)snprintf(path, sizeof path, "%s%s", FIXTURES, b->file);
-        const hf_toml_status_t st = hf_toml_load(&g_doc, path, g_err, sizeof g_err);
+        const hf_port_status_t st = hf_toml_load(&g_doc, path, g_err, sizeof g_err);
         (void)snprintf(want, sizeof want, "%s:%u: ", path, b->line);
-        if (st != HF_TOML_E_SYNTAX || strncmp(g_err, want, strlen(want)) != 0 ||
+        if (st != HF_PORT_E_SYNTAX || strncmp(g_err, want, strlen(want)) != 0 ||
             strstr(g_err, b->msg) == NULL) {
             print_error("%s: got st=%d '%s', want line %u and '%s'\n", b->file, (int)st, g_err,
                         b->line, b->msg);
         }
-        assert_int_equal(st, HF_TOML_E_SYNTAX);
+        assert_int_equal(st, HF_PORT_E_SYNTAX);
         assert_memory_equal(g_err, want, strlen(want));
         assert_non_null(strstr(g_err, b->msg));
     }
 }
 
-static hf_toml_status_t parse_str(const char *text)
+static hf_port_status_t parse_str(const char *text)
 {
     return hf_toml_parse(&g_doc, text, strlen(text), "mem.toml", g_err, sizeof g_err);
 }
@@ -150,7 +151,7 @@ static hf_toml_status_t parse_str(const char *text)
 static void test_toml__lookups_report_missing_and_type_errors(void **state)
 {
     (void)state;
-    assert_int_equal(parse_str("[t]\nn = 1.5\ns = \"x\"\ni = 3\na = [1, 2]\n"), HF_TOML_OK);
+    assert_int_equal(parse_str("[t]\nn = 1.5\ns = \"x\"\ni = 3\na = [1, 2]\n"), HF_PORT_OK);
     const int32_t t = hf_toml_table(&g_doc, "t");
     assert_true(t > 0);
     double d = -1.0;
@@ -159,21 +160,21 @@ static void test_toml__lookups_report_missing_and_type_errors(void **state)
     bool b = false;
     const double *v = NULL;
     uint32_t n = 0;
-    assert_int_equal(hf_toml_get_number(&g_doc, t, "missing", &d), HF_TOML_E_MISSING);
+    assert_int_equal(hf_toml_get_number(&g_doc, t, "missing", &d), HF_PORT_E_MISSING);
     assert_true(d == -1.0); /* untouched on error */
-    assert_int_equal(hf_toml_get_number(&g_doc, t, "s", &d), HF_TOML_E_TYPE);
-    assert_int_equal(hf_toml_get_int(&g_doc, t, "n", &i), HF_TOML_E_TYPE);
-    assert_int_equal(hf_toml_get_number(&g_doc, t, "i", &d), HF_TOML_OK);
+    assert_int_equal(hf_toml_get_number(&g_doc, t, "s", &d), HF_PORT_E_TYPE);
+    assert_int_equal(hf_toml_get_int(&g_doc, t, "n", &i), HF_PORT_E_TYPE);
+    assert_int_equal(hf_toml_get_number(&g_doc, t, "i", &d), HF_PORT_OK);
     assert_true(d == 3.0);
-    assert_int_equal(hf_toml_get_string(&g_doc, t, "n", &s), HF_TOML_E_TYPE);
-    assert_int_equal(hf_toml_get_bool(&g_doc, t, "i", &b), HF_TOML_E_TYPE);
-    assert_int_equal(hf_toml_get_array(&g_doc, t, "n", &v, &n), HF_TOML_E_TYPE);
-    assert_int_equal(hf_toml_get_array(&g_doc, t, "a", &v, &n), HF_TOML_OK);
+    assert_int_equal(hf_toml_get_string(&g_doc, t, "n", &s), HF_PORT_E_TYPE);
+    assert_int_equal(hf_toml_get_bool(&g_doc, t, "i", &b), HF_PORT_E_TYPE);
+    assert_int_equal(hf_toml_get_array(&g_doc, t, "n", &v, &n), HF_PORT_E_TYPE);
+    assert_int_equal(hf_toml_get_array(&g_doc, t, "a", &v, &n), HF_PORT_OK);
     assert_int_equal(n, 2);
-    assert_int_equal(hf_toml_get_number(&g_doc, 999, "n", &d), HF_TOML_E_ARG);
-    assert_int_equal(hf_toml_get_number(&g_doc, -1, "n", &d), HF_TOML_E_ARG);
-    assert_int_equal(hf_toml_get_number(NULL, t, "n", &d), HF_TOML_E_ARG);
-    assert_int_equal(hf_toml_get_number(&g_doc, t, "n", NULL), HF_TOML_E_ARG);
+    assert_int_equal(hf_toml_get_number(&g_doc, 999, "n", &d), HF_PORT_E_ARG);
+    assert_int_equal(hf_toml_get_number(&g_doc, -1, "n", &d), HF_PORT_E_ARG);
+    assert_int_equal(hf_toml_get_number(NULL, t, "n", &d), HF_PORT_E_ARG);
+    assert_int_equal(hf_toml_get_number(&g_doc, t, "n", NULL), HF_PORT_E_ARG);
     assert_int_equal(hf_toml_table(&g_doc, "nope"), -1);
     assert_int_equal(hf_toml_aot_len(&g_doc, "t"), 0);
     assert_int_equal(hf_toml_key_line(&g_doc, t, "a"), 5);
@@ -183,7 +184,7 @@ static void test_toml__lookups_report_missing_and_type_errors(void **state)
 static void test_toml__keys_enumerate_in_file_order_for_unknown_key_checks(void **state)
 {
     (void)state;
-    assert_int_equal(parse_str("[[thr]]\nid = 1\nnmae = \"typo\"\n[[thr]]\nid = 2\n"), HF_TOML_OK);
+    assert_int_equal(parse_str("[[thr]]\nid = 1\nnmae = \"typo\"\n[[thr]]\nid = 2\n"), HF_PORT_OK);
     assert_int_equal(hf_toml_aot_len(&g_doc, "thr"), 2);
     assert_int_equal(hf_toml_table(&g_doc, "thr"), -1); /* not a plain table */
     const int32_t t0 = hf_toml_aot_at(&g_doc, "thr", 0);
@@ -216,7 +217,7 @@ static void test_toml__capacity_overflow_is_an_error_not_a_crash(void **state)
         len += (size_t)snprintf(text + len, cap - len, "k%d = %d\n", k, k);
     }
     assert_int_equal(hf_toml_parse(&g_doc, text, len, "big.toml", g_err, sizeof g_err),
-                     HF_TOML_E_CAPACITY);
+                     HF_PORT_E_CAPACITY);
     char want[64];
     (void)snprintf(want, sizeof want, "big.toml:%d: more than", HF_TOML_MAX_ENTRIES + 1);
     assert_memory_equal(g_err, want, strlen(want));
@@ -228,7 +229,7 @@ static void test_toml__capacity_overflow_is_an_error_not_a_crash(void **state)
     }
     len += (size_t)snprintf(text + len, cap - len, "]\n");
     assert_int_equal(hf_toml_parse(&g_doc, text, len, "arr.toml", g_err, sizeof g_err),
-                     HF_TOML_E_CAPACITY);
+                     HF_PORT_E_CAPACITY);
     assert_non_null(strstr(g_err, "array numbers"));
     free(text);
 }
@@ -237,15 +238,32 @@ static void test_toml__io_errors_name_the_file(void **state)
 {
     (void)state;
     assert_int_equal(hf_toml_load(&g_doc, FIXTURES "does_not_exist.toml", g_err, sizeof g_err),
-                     HF_TOML_E_IO);
+                     HF_PORT_E_IO);
     assert_non_null(strstr(g_err, "does_not_exist.toml: cannot open"));
-    assert_int_equal(hf_toml_load(&g_doc, FIXTURES, g_err, sizeof g_err), HF_TOML_E_IO);
-    assert_int_equal(hf_toml_load(NULL, "x", g_err, sizeof g_err), HF_TOML_E_ARG);
+    assert_int_equal(hf_toml_load(&g_doc, FIXTURES, g_err, sizeof g_err), HF_PORT_E_IO);
+    assert_int_equal(hf_toml_load(NULL, "x", g_err, sizeof g_err), HF_PORT_E_ARG);
+    assert_int_equal(hf_toml_load(&g_doc, NULL, g_err, sizeof g_err), HF_PORT_E_ARG);
+    assert_non_null(strstr(g_err, "NULL argument"));
+    /* A file one byte over HF_TOML_MAX_FILE_BYTES is a capacity error, not an I/O error. */
+    char dir[] = "/tmp/hf_test_toml_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char big[64];
+    (void)snprintf(big, sizeof big, "%s/big.toml", dir);
+    FILE *f = fopen(big, "wb");
+    assert_non_null(f);
+    for (long k = 0; k <= HF_TOML_MAX_FILE_BYTES; ++k) {
+        assert_int_equal(fputc(k % 64 == 63 ? '\n' : '#', f), k % 64 == 63 ? '\n' : '#');
+    }
+    assert_int_equal(fclose(f), 0);
+    assert_int_equal(hf_toml_load(&g_doc, big, g_err, sizeof g_err), HF_PORT_E_CAPACITY);
+    assert_non_null(strstr(g_err, "big.toml: larger than 1048576 bytes"));
+    assert_int_equal(remove(big), 0);
+    assert_int_equal(rmdir(dir), 0);
     /* A tiny error buffer is truncated, still NUL-terminated. */
     char small[8];
     memset(small, 'x', sizeof small);
     assert_int_equal(hf_toml_parse(&g_doc, "x = ", 4, "a_long_name.toml", small, sizeof small),
-                     HF_TOML_E_SYNTAX);
+                     HF_PORT_E_SYNTAX);
     assert_int_equal(small[7], '\0');
 }
 
@@ -254,20 +272,20 @@ static void test_toml__embedded_nul_and_bad_utf8_are_refused(void **state)
     (void)state;
     static const char nul[] = "x = 1\ny = \"a\0b\"\n";
     assert_int_equal(hf_toml_parse(&g_doc, nul, sizeof nul - 1U, "nul.toml", g_err, sizeof g_err),
-                     HF_TOML_E_SYNTAX);
+                     HF_PORT_E_SYNTAX);
     assert_non_null(strstr(g_err, "nul.toml:2:"));
     static const char utf[] = "x = 1\n# caf\xc3\n";
     assert_int_equal(hf_toml_parse(&g_doc, utf, sizeof utf - 1U, "u.toml", g_err, sizeof g_err),
-                     HF_TOML_E_SYNTAX);
+                     HF_PORT_E_SYNTAX);
     assert_non_null(strstr(g_err, "u.toml:2:"));
     static const char bom[] = "\xef\xbb\xbfx = 1\n";
     assert_int_equal(hf_toml_parse(&g_doc, bom, sizeof bom - 1U, "b.toml", g_err, sizeof g_err),
-                     HF_TOML_E_SYNTAX);
+                     HF_PORT_E_SYNTAX);
     static const char lone_cr[] = "x = 1\r y = 2\n";
     assert_int_equal(
         hf_toml_parse(&g_doc, lone_cr, sizeof lone_cr - 1U, "cr.toml", g_err, sizeof g_err),
-        HF_TOML_E_SYNTAX);
-    assert_int_equal(hf_toml_parse(&g_doc, "", 0, "empty.toml", g_err, sizeof g_err), HF_TOML_OK);
+        HF_PORT_E_SYNTAX);
+    assert_int_equal(hf_toml_parse(&g_doc, "", 0, "empty.toml", g_err, sizeof g_err), HF_PORT_OK);
     assert_int_equal(hf_toml_table_count(&g_doc), 1);
 }
 
@@ -315,13 +333,13 @@ static void test_toml__random_mutations_never_crash_and_always_explain(void **st
         if (rng(&seed) % 8U == 0U) {
             len = rng(&seed) % len; /* truncation */
         }
-        const hf_toml_status_t st = hf_toml_parse(&g_doc, buf, len, "m.toml", g_err, sizeof g_err);
-        if (st == HF_TOML_OK) {
+        const hf_port_status_t st = hf_toml_parse(&g_doc, buf, len, "m.toml", g_err, sizeof g_err);
+        if (st == HF_PORT_OK) {
             ++n_ok;
             assert_string_equal(g_err, "");
         } else {
             ++n_err;
-            assert_int_equal(st, HF_TOML_E_SYNTAX);
+            assert_int_equal(st, HF_PORT_E_SYNTAX);
             assert_memory_equal(g_err, "m.toml:", 7);
             assert_true(strlen(g_err) > 10U);
         }
