@@ -158,7 +158,7 @@ def main():
     t_start = time.time()
     progs = [p.strip() for p in open(a.programs) if p.strip()]
     cases, errors = [], []
-    # Run private copies: a teammate rebuilding the same tree must not swap a binary mid-run.
+    # Run private copies: a rebuild of the same tree during the run must not swap a binary mid-run.
     snap = tempfile.mkdtemp(prefix="hf-bench-bin-")
     for k, p in enumerate(progs):
         if not os.access(p, os.X_OK):

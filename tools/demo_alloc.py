@@ -30,7 +30,7 @@ CASES = {
     ],
     "rov_ukwial": [
         ("all thrusters", []),
-        ("thruster 3 failed (the paper's case)", ["--failed", "3"]),
+        ("thruster 3 failed ([ROV-Walsh] Fig. 6)", ["--failed", "3"]),
         ("thruster 2 failed", ["--failed", "2"]),
     ],
 }
