@@ -27,10 +27,38 @@ if(NOT HF_CORE_ONLY)
   set(CMAKE_CXX_STANDARD 17)
   set(CMAKE_CXX_STANDARD_REQUIRED ON)
   set(CMAKE_CXX_EXTENSIONS OFF)
+  set(hf_with_plant OFF)
+  if(HF_BUILD_PLANT AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/plant_sim/CMakeLists.txt)
+    set(hf_with_plant ON)
+  endif()
+  # LCM (cmake/FindHfLcm.cmake): required by the plant, optional otherwise. Wherever it is found,
+  # for the host and for the aarch64 vehicle computer alike, lcm_types builds the message types
+  # (lcm-gen runs on the build machine, the generated C compiles for the target and links the
+  # target's liblcm), so firmware/port and firmware/app can build their LCM programs.
+  list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+  if(hf_with_plant)
+    find_package(HfLcm REQUIRED)
+  else()
+    find_package(HfLcm)
+  endif()
+  set(hf_lcm_types ${HfLcm_FOUND})
+  if(hf_lcm_types AND NOT hf_with_plant AND HF_BUILD_TESTS)
+    # Transitional: tests/plant_app used to take "hf_lcm_c exists" to mean "the plant is built"
+    # and then registers the plant's scenario test. Until its CMakeLists checks hf_plant_app, the
+    # types are built only with the plant, so builds without it keep configuring.
+    file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/tests/plant_app/CMakeLists.txt hf_plant_app_guard
+         REGEX "TARGET hf_plant_app")
+    if(NOT hf_plant_app_guard)
+      set(hf_lcm_types OFF)
+      message(STATUS "holdfast LCM: types not built without the plant (tests/plant_app needs the plant)")
+    endif()
+  endif()
+  if(hf_lcm_types)
+    add_subdirectory(lcm_types)
+  endif()
   add_subdirectory(firmware/port)
   add_subdirectory(firmware/app)
-  if(HF_BUILD_PLANT AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/plant_sim/CMakeLists.txt)
-    add_subdirectory(lcm_types)
+  if(hf_with_plant)
     add_subdirectory(plant_sim)
   endif()
   if(HF_BUILD_TESTS)

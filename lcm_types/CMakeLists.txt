@@ -3,9 +3,13 @@
 #   ${CMAKE_BINARY_DIR}/lcm_gen/cpp      C++ headers holdfast/*  -> INTERFACE target hf_lcm_cpp
 #   ${CMAKE_BINARY_DIR}/python/holdfast  Python package          -> HF_LCM_PYTHON_DIR (PYTHONPATH)
 #   ${CMAKE_BINARY_DIR}/java/holdfast_lcm.jar (when javac and jar exist) for lcm-spy.
-# See docs/lcm.md.
-list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
-find_package(HfLcm REQUIRED)
+# The root CMakeLists finds LCM (cmake/FindHfLcm.cmake) and adds this folder when it is found, for
+# the host and for the aarch64 cross build: lcm-gen is the host's, the C library is compiled for
+# the target and links the target's liblcm (imported target `lcm`). See docs/lcm.md.
+if(NOT HfLcm_FOUND)
+  list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+  find_package(HfLcm REQUIRED)
+endif()
 
 file(GLOB HF_LCM_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.lcm)
 list(SORT HF_LCM_FILES)
