@@ -148,7 +148,7 @@ static void test_vessel_load__base_fixture_is_valid(void **state)
     assert_false(g_v.depth.enabled);
 }
 
-static void test_vessel_load__shuttle_tanker_has_the_seed_values_in_si(void **state)
+static void test_vessel_load__shuttle_tanker_has_the_dp_tanker_values_in_si(void **state)
 {
     (void)state;
     hf_vessel_extra_t x;
@@ -566,7 +566,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_vessel_load__base_fixture_is_valid),
-        cmocka_unit_test(test_vessel_load__shuttle_tanker_has_the_seed_values_in_si),
+        cmocka_unit_test(test_vessel_load__shuttle_tanker_has_the_dp_tanker_values_in_si),
         cmocka_unit_test(test_vessel_load__rov_has_a_walsh_x_layout_and_depth_loop),
         cmocka_unit_test(test_vessel_load__missing_field_is_named),
         cmocka_unit_test(test_vessel_load__nan_and_inf_are_refused),
