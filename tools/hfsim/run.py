@@ -549,7 +549,8 @@ def main(argv=None):
         s = results.get(p.name)
         if s is None or s.get("error") or s["plant"].get("exit_code") not in (0,):
             ok = False
-        print(f"{p.name}: {os.path.relpath(p.out, os.getcwd())}/"
+        rel = os.path.relpath(p.out, os.getcwd())
+        print(f"{p.name}: {p.out if rel.startswith('..') else rel}/"
               f"{'report.md' if p.report else 'summary.json'}")
     return 0 if ok else 1
 
