@@ -12,6 +12,12 @@
 extern "C" {
 #endif
 
+/// Sizes of the name buffers below (bytes, NUL included).
+enum {
+    HF_THRUSTER_NAME_CAP = 24, ///< hf_thruster_cfg_t.name: labels of up to 23 characters
+    HF_VESSEL_NAME_CAP = 32    ///< hf_vessel_t.name: up to 31 characters
+};
+
 /// Thruster types.
 typedef enum {
     HF_THR_TUNNEL = 0,      ///< fixed axis (usually sideways), reversible; one generalised thrust
@@ -26,8 +32,8 @@ typedef enum {
 typedef struct {
     int32_t id; ///< user id, unique on the vessel (the paper's No.1..No.6)
     hf_thruster_type_t type;
-    char name[24];           ///< NUL-terminated label for tools
-    hf_real_t x_m, y_m, z_m; ///< position in the body frame, m
+    char name[HF_THRUSTER_NAME_CAP]; ///< NUL-terminated label for tools
+    hf_real_t x_m, y_m, z_m;         ///< position in the body frame, m
     /// TUNNEL/FIXED: direction of positive thrust from +x towards +y, rad.
     /// AZIMUTH/MAIN_RUDDER: the angle of a zero command (normally 0 = pushing forward).
     hf_real_t direction_rad;
@@ -71,7 +77,7 @@ typedef struct {
 
 /// The whole vessel.
 typedef struct {
-    char name[32];
+    char name[HF_VESSEL_NAME_CAP]; ///< NUL-terminated vessel name
     uint32_t n_thrusters;
     hf_thruster_cfg_t thr[HF_MAX_THRUSTERS];
     hf_alloc_method_t alloc_method;

@@ -302,7 +302,7 @@ static hf_port_status_t parse_header(parser_t *p)
             if (st != HF_PORT_OK) {
                 return st;
             }
-            st = new_table(p, prefix, 0, -1, true, &t);
+            st = new_table(p, prefix, 0, HF_TOML_PLAIN_TABLE, true, &t);
             if (st != HF_PORT_OK) {
                 return st;
             }
@@ -350,7 +350,7 @@ static hf_port_status_t parse_header(parser_t *p)
             if (st != HF_PORT_OK) {
                 return st;
             }
-            st = new_table(p, name, line, -1, false, &p->cur);
+            st = new_table(p, name, line, HF_TOML_PLAIN_TABLE, false, &p->cur);
             if (st != HF_PORT_OK) {
                 return st;
             }
@@ -847,7 +847,7 @@ hf_port_status_t hf_toml_parse(hf_toml_doc_t *doc, const char *text, size_t len,
     doc->pool[0] = '\0';
     doc->tables[0].name = 0;
     doc->tables[0].line = 0;
-    doc->tables[0].aot_index = -1;
+    doc->tables[0].aot_index = HF_TOML_PLAIN_TABLE;
     doc->tables[0].implicit = false;
     doc->n_tables = 1;
 
@@ -943,11 +943,11 @@ static bool valid_table(const hf_toml_doc_t *doc, int32_t t)
 int32_t hf_toml_table(const hf_toml_doc_t *doc, const char *name)
 {
     if (doc == NULL || name == NULL) {
-        return -1;
+        return HF_TOML_NO_TABLE;
     }
     int32_t t = find_table_any(doc, name);
     if (t < 0 || doc->tables[t].aot_index >= 0) {
-        return -1;
+        return HF_TOML_NO_TABLE;
     }
     return t;
 }
@@ -970,7 +970,7 @@ uint32_t hf_toml_aot_len(const hf_toml_doc_t *doc, const char *name)
 int32_t hf_toml_aot_at(const hf_toml_doc_t *doc, const char *name, uint32_t k)
 {
     if (doc == NULL || name == NULL) {
-        return -1;
+        return HF_TOML_NO_TABLE;
     }
     for (uint32_t t = 0; t < doc->n_tables; ++t) {
         if (doc->tables[t].aot_index == (int32_t)k &&
@@ -978,7 +978,7 @@ int32_t hf_toml_aot_at(const hf_toml_doc_t *doc, const char *name, uint32_t k)
             return (int32_t)t;
         }
     }
-    return -1;
+    return HF_TOML_NO_TABLE;
 }
 
 uint32_t hf_toml_table_count(const hf_toml_doc_t *doc)
@@ -998,7 +998,7 @@ uint32_t hf_toml_table_line(const hf_toml_doc_t *doc, int32_t t)
 
 int32_t hf_toml_table_aot_index(const hf_toml_doc_t *doc, int32_t t)
 {
-    return valid_table(doc, t) ? doc->tables[t].aot_index : -1;
+    return valid_table(doc, t) ? doc->tables[t].aot_index : HF_TOML_PLAIN_TABLE;
 }
 
 uint32_t hf_toml_key_count(const hf_toml_doc_t *doc, int32_t t)

@@ -47,6 +47,13 @@ extern "C" {
 /// Largest file hf_toml_load reads, bytes.
 #define HF_TOML_MAX_FILE_BYTES (1024L * 1024L)
 
+/// Sizes and sentinels of the structs below.
+enum {
+    HF_TOML_SOURCE_CAP = 256, ///< bytes of hf_toml_doc_t.source (longer names are truncated)
+    HF_TOML_NO_TABLE = -1,    ///< table index "none" (lookups that find nothing)
+    HF_TOML_PLAIN_TABLE = -1  ///< hf_toml_table_t.aot_index of a table that is no array element
+};
+
 /// Results are hf_port_status_t (hf_port_status.h), the port's one status type: HF_PORT_OK;
 /// HF_PORT_E_SYNTAX (not in the accepted subset / not valid TOML); HF_PORT_E_IO (the file cannot
 /// be opened or read); HF_PORT_E_NOMEM (no memory for the file buffer); HF_PORT_E_CAPACITY (a
@@ -92,13 +99,13 @@ typedef struct {
 typedef struct {
     uint32_t name;     ///< offset of the full dotted name in the string pool ("" = root)
     uint32_t line;     ///< 1-based line of the header (0 for the root and implicit tables)
-    int32_t aot_index; ///< -1 for a plain table, else the element index in its array
+    int32_t aot_index; ///< HF_TOML_PLAIN_TABLE, else the element index in its array
     bool implicit;     ///< created by a longer header, not (yet) defined itself
 } hf_toml_table_t;
 
 /// A parsed document. Caller-owned; fill with hf_toml_parse or hf_toml_load.
 typedef struct {
-    char source[256]; ///< file name used in messages
+    char source[HF_TOML_SOURCE_CAP]; ///< file name used in messages
     uint32_t n_tables;
     hf_toml_table_t tables[HF_TOML_MAX_TABLES];
     uint32_t n_entries;
@@ -124,13 +131,14 @@ hf_port_status_t hf_toml_parse(hf_toml_doc_t *doc, const char *text, size_t len,
 hf_port_status_t hf_toml_load(hf_toml_doc_t *doc, const char *path, char *err, size_t err_len);
 
 /// Index of the plain (non-array) table with this full dotted name ("" = root, always 0),
-/// including implicit tables; -1 if there is none or the name is an array of tables.
+/// including implicit tables; HF_TOML_NO_TABLE if there is none or the name is an array of
+/// tables.
 int32_t hf_toml_table(const hf_toml_doc_t *doc, const char *name);
 
 /// Number of elements of the array of tables `name` (0 if none).
 uint32_t hf_toml_aot_len(const hf_toml_doc_t *doc, const char *name);
 
-/// Table index of element k of the array of tables `name`, or -1.
+/// Table index of element k of the array of tables `name`, or HF_TOML_NO_TABLE.
 int32_t hf_toml_aot_at(const hf_toml_doc_t *doc, const char *name, uint32_t k);
 
 /// Number of tables (root, implicit and array elements included); indices are 0..count-1.
@@ -139,7 +147,8 @@ uint32_t hf_toml_table_count(const hf_toml_doc_t *doc);
 const char *hf_toml_table_name(const hf_toml_doc_t *doc, int32_t t);
 /// Header line of table t (0 for root/implicit or an invalid index).
 uint32_t hf_toml_table_line(const hf_toml_doc_t *doc, int32_t t);
-/// Element index of table t in its array of tables, -1 for a plain table or an invalid index.
+/// Element index of table t in its array of tables; HF_TOML_PLAIN_TABLE for a plain table or an
+/// invalid index.
 int32_t hf_toml_table_aot_index(const hf_toml_doc_t *doc, int32_t t);
 
 /// Number of keys directly in table t (0 for an invalid index).
