@@ -1,14 +1,13 @@
-// Scenario loader: a schema walk over the hf_toml document. Every accepted table and key is
-// listed here once (kTables); anything else is an error naming file, line and key.
+// Scenario loader: a schema walk over the file parsed by the plant's TOML reader (toml++). Every
+// accepted table and key is listed here once (kSchema); anything else is an error naming file,
+// line and key.
 #include "scenario.hpp"
 
-#include "hf_toml.h"
-#include "hf_vessel_load.h"
+#include "hfplant/toml_reader.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <memory>
 #include <sys/stat.h>
 
 namespace hfapp
@@ -16,15 +15,15 @@ namespace hfapp
 namespace
 {
 
+using hfplant::Range;
+using hfplant::TableReader;
+using hfplant::TableSchema;
+using hfplant::TomlFile;
+
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-struct TableSchema {
-    const char *name;
-    bool array; // [[name]] instead of [name]
-    std::vector<const char *> keys;
-};
-
-const std::vector<TableSchema> kTables = {
+const std::vector<TableSchema> kSchema = {
+    {"", false, {}},
     {"scenario",
      false,
      {"name", "description", "vessel", "mode", "duration_s", "dt_s", "meas_period_s",
@@ -55,172 +54,6 @@ std::string dir_of(const std::string &p)
 {
     const auto slash = p.find_last_of('/');
     return slash == std::string::npos ? std::string(".") : p.substr(0, slash);
-}
-
-// Typed, range-checked access to one table. The first error wins; later calls are no-ops.
-class Reader
-{
-  public:
-    Reader(const hf_toml_doc_t &doc, const std::string &path, std::string &err)
-        : doc_(doc), path_(path), err_(err)
-    {
-    }
-    bool ok() const
-    {
-        return err_.empty();
-    }
-    void fail(int32_t t, const char *key, const std::string &what)
-    {
-        if (!ok()) {
-            return;
-        }
-        const uint32_t line = key ? hf_toml_key_line(&doc_, t, key) : hf_toml_table_line(&doc_, t);
-        std::string where = hf_toml_table_name(&doc_, t);
-        if (hf_toml_table_aot_index(&doc_, t) >= 0) {
-            where += "[" + std::to_string(hf_toml_table_aot_index(&doc_, t)) + "]";
-        }
-        if (key) {
-            where += std::string(where.empty() ? "" : ".") + key;
-        }
-        err_ = path_ + (line ? ":" + std::to_string(line) : std::string()) + ": " + where + ": " +
-               what;
-    }
-    bool has(int32_t t, const char *key) const
-    {
-        return t >= 0 && hf_toml_get(&doc_, t, key) != nullptr;
-    }
-    // A finite number in [lo, hi]; `required` or else `def` when absent.
-    double num(int32_t t, const char *key, bool required, double def, double lo, double hi)
-    {
-        if (!ok()) {
-            return def;
-        }
-        if (!has(t, key)) {
-            if (required) {
-                fail(t, nullptr, std::string("missing key '") + key + "'");
-            }
-            return def;
-        }
-        double v = 0.0;
-        if (hf_toml_get_number(&doc_, t, key, &v) != HF_TOML_OK) {
-            fail(t, key, "must be a number");
-            return def;
-        }
-        if (!std::isfinite(v)) {
-            fail(t, key, "must be finite");
-            return def;
-        }
-        if (v < lo || v > hi) {
-            char buf[160];
-            std::snprintf(buf, sizeof buf, "%g out of range [%g, %g]", v, lo, hi);
-            fail(t, key, buf);
-            return def;
-        }
-        return v;
-    }
-    std::string str(int32_t t, const char *key, bool required, const std::string &def)
-    {
-        if (!ok() || !has(t, key)) {
-            if (ok() && required) {
-                fail(t, nullptr, std::string("missing key '") + key + "'");
-            }
-            return def;
-        }
-        const char *s = nullptr;
-        if (hf_toml_get_string(&doc_, t, key, &s) != HF_TOML_OK) {
-            fail(t, key, "must be a string");
-            return def;
-        }
-        return s;
-    }
-    bool boolean(int32_t t, const char *key, bool def)
-    {
-        if (!ok() || !has(t, key)) {
-            return def;
-        }
-        bool b = def;
-        if (hf_toml_get_bool(&doc_, t, key, &b) != HF_TOML_OK) {
-            fail(t, key, "must be true or false");
-        }
-        return b;
-    }
-    // An array of finite numbers in [lo, hi] with n_min..n_max elements.
-    std::vector<double> arr(int32_t t, const char *key, bool required, size_t n_min, size_t n_max,
-                            double lo, double hi)
-    {
-        std::vector<double> out;
-        if (!ok() || !has(t, key)) {
-            if (ok() && required) {
-                fail(t, nullptr, std::string("missing key '") + key + "'");
-            }
-            return out;
-        }
-        const double *v = nullptr;
-        uint32_t n = 0;
-        if (hf_toml_get_array(&doc_, t, key, &v, &n) != HF_TOML_OK) {
-            fail(t, key, "must be an array of numbers");
-            return out;
-        }
-        if (n < n_min || n > n_max) {
-            fail(t, key,
-                 "has " + std::to_string(n) + " elements, expected " +
-                     (n_min == n_max ? std::to_string(n_min)
-                                     : std::to_string(n_min) + ".." + std::to_string(n_max)));
-            return out;
-        }
-        for (uint32_t i = 0; i < n; ++i) {
-            if (!std::isfinite(v[i]) || v[i] < lo || v[i] > hi) {
-                char buf[160];
-                std::snprintf(buf, sizeof buf, "element %u = %g not finite or out of [%g, %g]", i,
-                              v[i], lo, hi);
-                fail(t, key, buf);
-                return {};
-            }
-            out.push_back(v[i]);
-        }
-        return out;
-    }
-
-  private:
-    const hf_toml_doc_t &doc_;
-    const std::string &path_;
-    std::string &err_;
-};
-
-// Refuse tables and keys that no schema entry names.
-void check_schema(const hf_toml_doc_t &doc, Reader &rd)
-{
-    const uint32_t nt = hf_toml_table_count(&doc);
-    for (uint32_t ti = 0; ti < nt && rd.ok(); ++ti) {
-        const auto t = static_cast<int32_t>(ti);
-        const std::string name = hf_toml_table_name(&doc, t);
-        const bool is_aot = hf_toml_table_aot_index(&doc, t) >= 0;
-        const TableSchema *schema = nullptr;
-        if (!name.empty()) {
-            for (const auto &s : kTables) {
-                if (name == s.name && s.array == is_aot) {
-                    schema = &s;
-                }
-            }
-            if (!schema) {
-                rd.fail(t, nullptr,
-                        is_aot ? "unknown array of tables"
-                               : "unknown table (see docs/scenarios.md)");
-                return;
-            }
-        }
-        const uint32_t nk = hf_toml_key_count(&doc, t);
-        for (uint32_t k = 0; k < nk; ++k) {
-            const char *key = hf_toml_key_at(&doc, t, k, nullptr);
-            const bool known =
-                schema && std::any_of(schema->keys.begin(), schema->keys.end(),
-                                      [&](const char *s) { return std::string(s) == key; });
-            if (!known) {
-                rd.fail(t, key, "unknown key");
-                return;
-            }
-        }
-    }
 }
 
 const std::pair<const char *, FaultAction> kActionNames[] = {
@@ -259,9 +92,224 @@ bool parse_sensor(const std::string &s, Sensor &out)
     return false;
 }
 
-double angle_deg(Reader &rd, int32_t t, const char *key, bool required, double def_rad)
+// An angle in degrees within [-360, 360] -> rad; def_rad when absent and not required.
+double angle_deg(const TableReader &t, const char *key, bool required, double def_rad)
 {
-    return rd.num(t, key, required, def_rad / kDeg, -360.0, 360.0) * kDeg;
+    const Range r = Range::closed(-360.0, 360.0);
+    return (required ? t.num(key, r) : t.num_or(key, r, def_rad / kDeg)) * kDeg;
+}
+
+void read_failure(const TableReader &t, const Scenario &sc, Fault &f)
+{
+    const std::size_t n_thr = sc.vessel.thrusters.size();
+    f.line = t.line();
+    f.at_s = t.num("at_s", Range::closed(0.0, 1e7));
+    const std::string action = t.str("action");
+    if (!parse_action(action, f.action)) {
+        t.fail("action", "must be one of fail, recover, stick_angle, derate, stuck_command, "
+                         "feedback_lost, sensor_dropout; got \"" +
+                             action + "\"");
+    }
+    if (f.action == FaultAction::StickAngle) {
+        f.value = angle_deg(t, "angle_deg", false, std::nan(""));
+    } else if (f.action == FaultAction::Derate) {
+        f.value = t.num("factor", Range::closed(0.0, 1.0));
+    }
+    if (t.has("sensor")) {
+        const std::string sensor = t.str("sensor");
+        if (!parse_sensor(sensor, f.sensor)) {
+            t.fail("sensor",
+                   "must be one of position, heading, velocity, yaw_rate, depth, wind; got \"" +
+                       sensor + "\"");
+        }
+    }
+    const bool by_ids = t.has("thrusters");
+    const bool by_group = t.has("power_group");
+    const bool sensor_action = f.action == FaultAction::SensorDropout ||
+                               (f.action == FaultAction::Recover && f.sensor != Sensor::None);
+    if (sensor_action) {
+        if (f.sensor == Sensor::None || by_ids || by_group) {
+            t.fail(nullptr, "a sensor action needs 'sensor' and no 'thrusters' or 'power_group'");
+        }
+    } else if (f.sensor != Sensor::None) {
+        t.fail("sensor", "only for action sensor_dropout or recover");
+    } else if (by_ids == by_group) {
+        t.fail(nullptr, "give exactly one of 'thrusters' (ids) or 'power_group'");
+    } else if (by_ids) {
+        for (double id : t.vec("thrusters", 1, kMaxThrusters, Range::closed(-1e6, 1e6))) {
+            std::size_t i = 0;
+            while (i < n_thr && static_cast<double>(sc.vessel.thrusters[i].id) != id) {
+                ++i;
+            }
+            if (i == n_thr) {
+                char buf[96];
+                std::snprintf(buf, sizeof buf, "no thruster with id %g in the vessel file", id);
+                t.fail("thrusters", buf);
+            }
+            f.thruster_mask |= 1u << i;
+        }
+    } else {
+        const double g = t.num("power_group", Range::closed(-1e6, 1e6));
+        f.power_group = static_cast<int32_t>(g);
+        for (std::size_t i = 0; i < n_thr; ++i) {
+            if (static_cast<double>(sc.vessel.thrusters[i].power_group) == g) {
+                f.thruster_mask |= 1u << i;
+            }
+        }
+        if (f.thruster_mask == 0) {
+            t.fail("power_group",
+                   "no thruster of the vessel is in power group " + std::to_string(f.power_group));
+        }
+    }
+}
+
+void load(const std::string &path, const std::string &repo_root, Scenario &out)
+{
+    const TomlFile doc(path, "docs/scenarios.md");
+    doc.check_schema(kSchema);
+
+    const TableReader ts = doc.need_table("scenario");
+    out.name = ts.str("name");
+    out.description = ts.str_or("description", "");
+    const std::string vessel = ts.str("vessel");
+    const std::string mode = ts.str("mode");
+    out.duration_s = ts.num("duration_s", Range::closed(1e-3, 1e7));
+    out.dt_s = ts.num_or("dt_s", Range::closed(1e-4, 1.0), out.dt_s);
+    out.meas_period_s = ts.num_or("meas_period_s", Range::closed(1e-4, 60.0), out.meas_period_s);
+    out.reply_timeout_s =
+        ts.num_or("reply_timeout_s", Range::closed(1e-3, 3600.0), out.reply_timeout_s);
+    const double seed = ts.num_or("seed", Range::closed(0.0, 4294967295.0), 1.0);
+    if (seed != std::floor(seed)) {
+        ts.fail("seed", "must be an integer");
+    }
+    out.seed = static_cast<uint64_t>(seed);
+    out.sensor_noise = ts.flag_or("sensor_noise", true);
+    if (mode == "dp") {
+        out.mode = Mode::Dp;
+    } else if (mode == "track") {
+        out.mode = Mode::Track;
+    } else {
+        ts.fail("mode", "must be \"dp\" or \"track\", got \"" + mode + "\"");
+    }
+    // The measurement period must hold a whole number of plant steps.
+    const double ratio = out.meas_period_s / out.dt_s;
+    if (std::fabs(ratio - std::round(ratio)) > 1e-6 * ratio || std::round(ratio) < 1.0) {
+        ts.fail("meas_period_s", "must be a positive whole multiple of dt_s");
+    }
+    const std::string cand1 =
+        vessel.empty() || vessel[0] == '/' ? vessel : dir_of(path) + "/" + vessel;
+    const std::string cand2 = repo_root.empty() ? cand1 : repo_root + "/" + vessel;
+    if (file_exists(cand1)) {
+        out.vessel_path = cand1;
+    } else if (!vessel.empty() && vessel[0] != '/' && file_exists(cand2)) {
+        out.vessel_path = cand2;
+    } else {
+        ts.fail("vessel",
+                "file '" + vessel + "' not found (relative to the scenario's folder or the repo)");
+    }
+    try {
+        out.vessel = hfplant::load_vessel_file(out.vessel_path);
+    } catch (const hfplant::Error &e) {
+        throw hfplant::Error(path + ": vessel '" + vessel + "': " + e.what());
+    }
+    const std::size_t n_thr = out.vessel.thrusters.size();
+
+    const TableReader ti = doc.table("initial");
+    const auto p0 = ti.vec_or_empty("pos_ned_m", 2, 2, Range::closed(-1e7, 1e7));
+    if (p0.size() == 2) {
+        out.initial_pose[0] = p0[0];
+        out.initial_pose[1] = p0[1];
+    }
+    out.initial_pose[2] = angle_deg(ti, "heading_deg", false, 0.0);
+    const auto v0 = ti.vec_or_empty("vel_body_m_s", 2, 2, Range::closed(-50.0, 50.0));
+    if (v0.size() == 2) {
+        out.initial_vel[0] = v0[0];
+        out.initial_vel[1] = v0[1];
+    }
+    out.initial_vel[2] = ti.num_or("yaw_rate_deg_s", Range::closed(-360.0, 360.0), 0.0) * kDeg;
+    out.initial_depth_m = ti.num_or("depth_m", Range::closed(0.0, 11000.0), 0.0);
+
+    if (out.mode == Mode::Dp) {
+        const TableReader tsp = doc.table("setpoint");
+        if (!tsp.present()) {
+            throw hfplant::Error(path + ": mode \"dp\" needs a [setpoint] table");
+        }
+        const auto p = tsp.vec("pos_ned_m", 2, 2, Range::closed(-1e7, 1e7));
+        out.setpoint_ned_m = {p[0], p[1]};
+        out.setpoint_heading_rad = angle_deg(tsp, "heading_deg", true, 0.0);
+        out.setpoint_depth_m = tsp.num_or("depth_m", Range::closed(0.0, 11000.0), 0.0);
+    }
+
+    const std::vector<TableReader> wps = doc.array("waypoint");
+    if (out.mode == Mode::Track) {
+        const TableReader tt = doc.table("track");
+        out.accept_radius_m =
+            tt.num_or("accept_radius_m", Range::closed(0.01, 1e4), out.accept_radius_m);
+        out.track_speed_m_s = tt.num_or("speed_m_s", Range::closed(0.0, 50.0), 0.0);
+        out.track_depth_m = tt.num_or("depth_m", Range::closed(0.0, 11000.0), 0.0);
+        if (wps.size() < 2 || wps.size() > static_cast<std::size_t>(kMaxWaypoints)) {
+            throw hfplant::Error(path + ": mode \"track\" needs 2.." +
+                                 std::to_string(kMaxWaypoints) + " [[waypoint]] tables, found " +
+                                 std::to_string(wps.size()));
+        }
+    } else if (!wps.empty()) {
+        wps[0].fail(nullptr, "waypoints need mode \"track\"");
+    }
+    for (const TableReader &t : wps) {
+        Waypoint w;
+        w.north_m = t.num("north_m", Range::closed(-1e7, 1e7));
+        w.east_m = t.num("east_m", Range::closed(-1e7, 1e7));
+        w.heading_rad = angle_deg(t, "heading_deg", true, 0.0);
+        out.waypoints.push_back(w);
+    }
+
+    const TableReader tc = doc.table("environment.current");
+    if (tc.present()) {
+        out.env.current.speed_m_s = tc.num("speed_m_s", Range::closed(0.0, 10.0));
+        out.env.current.from_rad = angle_deg(tc, "from_deg", true, 0.0);
+    }
+    const TableReader tw = doc.table("environment.wind");
+    if (tw.present()) {
+        out.env.wind.speed_m_s = tw.num("speed_m_s", Range::closed(0.0, 100.0));
+        out.env.wind.from_rad = angle_deg(tw, "from_deg", true, 0.0);
+    }
+    const TableReader twv = doc.table("environment.waves");
+    if (twv.present()) {
+        out.env.waves.hs_m = twv.num("hs_m", Range::closed(0.0, 30.0));
+        out.env.waves.tp_s = twv.num("tp_s", Range::closed(1.0, 40.0));
+        out.env.waves.gamma = twv.num_or("gamma", Range::closed(1.0, 10.0), 1.0);
+        out.env.waves.from_rad = angle_deg(twv, "from_deg", true, 0.0);
+        out.env.waves.first_order = twv.flag_or("first_order", true);
+        out.env.waves.second_order = twv.str_or("second_order", "full");
+        out.env.waves.components =
+            static_cast<int>(twv.num_or("components", Range::closed(1.0, 400.0), 50.0));
+        const std::string so = out.env.waves.second_order;
+        if (so != "full" && so != "newman" && so != "none") {
+            twv.fail("second_order",
+                     "must be \"full\", \"newman\" or \"none\", got \"" + so + "\"");
+        }
+    }
+
+    for (const TableReader &t : doc.array("failure")) {
+        Fault f;
+        read_failure(t, out, f);
+        out.failures.push_back(f);
+    }
+
+    for (const TableReader &t : doc.array("thrust")) {
+        ThrustStep st;
+        st.line = t.line();
+        st.at_s = t.num("at_s", Range::closed(0.0, 1e7));
+        // one value per thruster, in vessel-file order
+        st.thrust_N = t.vec("thrust_N", n_thr, n_thr, Range::closed(-1e8, 1e8));
+        for (double a : t.vec_or_empty("angle_deg", n_thr, n_thr, Range::closed(-360.0, 360.0))) {
+            st.angle_rad.push_back(a * kDeg);
+        }
+        out.thrust_script.push_back(st);
+    }
+    const auto by_time = [](const auto &a, const auto &b) { return a.at_s < b.at_s; };
+    std::stable_sort(out.failures.begin(), out.failures.end(), by_time);
+    std::stable_sort(out.thrust_script.begin(), out.thrust_script.end(), by_time);
 }
 
 } // namespace
@@ -282,251 +330,12 @@ bool load_scenario(const std::string &path, const std::string &repo_root, Scenar
     err.clear();
     out = Scenario{};
     out.path = path;
-    // About 100 KB: on the heap, not on the stack (hf_toml.h).
-    auto doc = std::make_unique<hf_toml_doc_t>();
-    char perr[512];
-    if (hf_toml_load(doc.get(), path.c_str(), perr, sizeof perr) != HF_TOML_OK) {
-        err = perr;
+    try {
+        load(path, repo_root, out);
+    } catch (const hfplant::Error &e) {
+        err = e.what();
         return false;
     }
-    Reader rd(*doc, path, err);
-    check_schema(*doc, rd);
-    if (!rd.ok()) {
-        return false;
-    }
-
-    const int32_t ts = hf_toml_table(doc.get(), "scenario");
-    if (ts < 0) {
-        err = path + ": missing table [scenario]";
-        return false;
-    }
-    out.name = rd.str(ts, "name", true, "");
-    out.description = rd.str(ts, "description", false, "");
-    const std::string vessel = rd.str(ts, "vessel", true, "");
-    const std::string mode = rd.str(ts, "mode", true, "dp");
-    out.duration_s = rd.num(ts, "duration_s", true, 0.0, 1e-3, 1e7);
-    out.dt_s = rd.num(ts, "dt_s", false, out.dt_s, 1e-4, 1.0);
-    out.meas_period_s = rd.num(ts, "meas_period_s", false, out.meas_period_s, 1e-4, 60.0);
-    out.reply_timeout_s = rd.num(ts, "reply_timeout_s", false, out.reply_timeout_s, 1e-3, 3600.0);
-    const double seed = rd.num(ts, "seed", false, 1.0, 0.0, 4294967295.0);
-    if (seed != std::floor(seed)) {
-        rd.fail(ts, "seed", "must be an integer");
-    }
-    out.seed = static_cast<uint64_t>(seed);
-    out.sensor_noise = rd.boolean(ts, "sensor_noise", true);
-    if (!rd.ok()) {
-        return false;
-    }
-    if (mode == "dp") {
-        out.mode = Mode::Dp;
-    } else if (mode == "track") {
-        out.mode = Mode::Track;
-    } else {
-        rd.fail(ts, "mode", "must be \"dp\" or \"track\", got \"" + mode + "\"");
-        return false;
-    }
-    // The measurement period must hold a whole number of plant steps.
-    const double ratio = out.meas_period_s / out.dt_s;
-    if (std::fabs(ratio - std::round(ratio)) > 1e-6 * ratio || std::round(ratio) < 1.0) {
-        rd.fail(ts, "meas_period_s", "must be a positive whole multiple of dt_s");
-        return false;
-    }
-    const std::string cand1 =
-        vessel.empty() || vessel[0] == '/' ? vessel : dir_of(path) + "/" + vessel;
-    const std::string cand2 = repo_root.empty() ? cand1 : repo_root + "/" + vessel;
-    if (file_exists(cand1)) {
-        out.vessel_path = cand1;
-    } else if (vessel[0] != '/' && file_exists(cand2)) {
-        out.vessel_path = cand2;
-    } else {
-        rd.fail(ts, "vessel",
-                "file '" + vessel + "' not found (relative to the scenario's folder or the repo)");
-        return false;
-    }
-    char verr[512];
-    if (hf_vessel_load(out.vessel_path.c_str(), &out.vessel, nullptr, verr, sizeof verr) != HF_OK) {
-        err = path + ": vessel '" + vessel + "': " + verr;
-        return false;
-    }
-    const uint32_t n_thr = out.vessel.n_thrusters;
-
-    const int32_t ti = hf_toml_table(doc.get(), "initial");
-    if (ti >= 0) {
-        const auto p = rd.arr(ti, "pos_ned_m", false, 2, 2, -1e7, 1e7);
-        if (p.size() == 2) {
-            out.initial_pose[0] = p[0];
-            out.initial_pose[1] = p[1];
-        }
-        out.initial_pose[2] = angle_deg(rd, ti, "heading_deg", false, 0.0);
-        const auto v = rd.arr(ti, "vel_body_m_s", false, 2, 2, -50.0, 50.0);
-        if (v.size() == 2) {
-            out.initial_vel[0] = v[0];
-            out.initial_vel[1] = v[1];
-        }
-        out.initial_vel[2] = rd.num(ti, "yaw_rate_deg_s", false, 0.0, -360.0, 360.0) * kDeg;
-        out.initial_depth_m = rd.num(ti, "depth_m", false, 0.0, 0.0, 11000.0);
-    }
-
-    const int32_t tsp = hf_toml_table(doc.get(), "setpoint");
-    if (out.mode == Mode::Dp) {
-        if (tsp < 0) {
-            err = path + ": mode \"dp\" needs a [setpoint] table";
-            return false;
-        }
-        const auto p = rd.arr(tsp, "pos_ned_m", true, 2, 2, -1e7, 1e7);
-        if (p.size() == 2) {
-            out.setpoint_ned_m = {p[0], p[1]};
-        }
-        out.setpoint_heading_rad = angle_deg(rd, tsp, "heading_deg", true, 0.0);
-        out.setpoint_depth_m = rd.num(tsp, "depth_m", false, 0.0, 0.0, 11000.0);
-    }
-
-    const uint32_t nw = hf_toml_aot_len(doc.get(), "waypoint");
-    if (out.mode == Mode::Track) {
-        const int32_t tt = hf_toml_table(doc.get(), "track");
-        if (tt >= 0) {
-            out.accept_radius_m =
-                rd.num(tt, "accept_radius_m", false, out.accept_radius_m, 0.01, 1e4);
-            out.track_speed_m_s = rd.num(tt, "speed_m_s", false, 0.0, 0.0, 50.0);
-            out.track_depth_m = rd.num(tt, "depth_m", false, 0.0, 0.0, 11000.0);
-        }
-        if (nw < 2 || nw > static_cast<uint32_t>(kMaxWaypoints)) {
-            err = path + ": mode \"track\" needs 2.." + std::to_string(kMaxWaypoints) +
-                  " [[waypoint]] tables, found " + std::to_string(nw);
-            return false;
-        }
-    } else if (nw > 0) {
-        rd.fail(hf_toml_aot_at(doc.get(), "waypoint", 0), nullptr, "waypoints need mode \"track\"");
-        return false;
-    }
-    for (uint32_t k = 0; k < nw && rd.ok(); ++k) {
-        const int32_t t = hf_toml_aot_at(doc.get(), "waypoint", k);
-        Waypoint w;
-        w.north_m = rd.num(t, "north_m", true, 0.0, -1e7, 1e7);
-        w.east_m = rd.num(t, "east_m", true, 0.0, -1e7, 1e7);
-        w.heading_rad = angle_deg(rd, t, "heading_deg", true, 0.0);
-        out.waypoints.push_back(w);
-    }
-
-    const int32_t tc = hf_toml_table(doc.get(), "environment.current");
-    if (tc >= 0) {
-        out.env.current.speed_m_s = rd.num(tc, "speed_m_s", true, 0.0, 0.0, 10.0);
-        out.env.current.from_rad = angle_deg(rd, tc, "from_deg", true, 0.0);
-    }
-    const int32_t tw = hf_toml_table(doc.get(), "environment.wind");
-    if (tw >= 0) {
-        out.env.wind.speed_m_s = rd.num(tw, "speed_m_s", true, 0.0, 0.0, 100.0);
-        out.env.wind.from_rad = angle_deg(rd, tw, "from_deg", true, 0.0);
-    }
-    const int32_t twv = hf_toml_table(doc.get(), "environment.waves");
-    if (twv >= 0) {
-        out.env.waves.hs_m = rd.num(twv, "hs_m", true, 0.0, 0.0, 30.0);
-        out.env.waves.tp_s = rd.num(twv, "tp_s", true, 8.0, 1.0, 40.0);
-        out.env.waves.gamma = rd.num(twv, "gamma", false, 1.0, 1.0, 10.0);
-        out.env.waves.from_rad = angle_deg(rd, twv, "from_deg", true, 0.0);
-        out.env.waves.first_order = rd.boolean(twv, "first_order", true);
-        out.env.waves.second_order = rd.str(twv, "second_order", false, "full");
-        out.env.waves.components =
-            static_cast<int>(rd.num(twv, "components", false, 50.0, 1.0, 400.0));
-        const std::string so = out.env.waves.second_order;
-        if (rd.ok() && so != "full" && so != "newman" && so != "none") {
-            rd.fail(twv, "second_order",
-                    "must be \"full\", \"newman\" or \"none\", got \"" + so + "\"");
-        }
-    }
-
-    const uint32_t nf = hf_toml_aot_len(doc.get(), "failure");
-    for (uint32_t k = 0; k < nf && rd.ok(); ++k) {
-        const int32_t t = hf_toml_aot_at(doc.get(), "failure", k);
-        Fault f;
-        f.line = hf_toml_table_line(doc.get(), t);
-        f.at_s = rd.num(t, "at_s", true, 0.0, 0.0, 1e7);
-        const std::string action = rd.str(t, "action", true, "fail");
-        if (!parse_action(action, f.action)) {
-            rd.fail(t, "action",
-                    "must be one of fail, recover, stick_angle, derate, stuck_command, "
-                    "feedback_lost, sensor_dropout; got \"" +
-                        action + "\"");
-            break;
-        }
-        if (f.action == FaultAction::StickAngle) {
-            f.value = angle_deg(rd, t, "angle_deg", false, std::nan(""));
-        } else if (f.action == FaultAction::Derate) {
-            f.value = rd.num(t, "factor", true, 1.0, 0.0, 1.0);
-        }
-        if (rd.has(t, "sensor")) {
-            const std::string sensor = rd.str(t, "sensor", true, "");
-            if (!parse_sensor(sensor, f.sensor)) {
-                rd.fail(
-                    t, "sensor",
-                    "must be one of position, heading, velocity, yaw_rate, depth, wind; got \"" +
-                        sensor + "\"");
-                break;
-            }
-        }
-        const bool by_ids = rd.has(t, "thrusters");
-        const bool by_group = rd.has(t, "power_group");
-        const bool sensor_action = f.action == FaultAction::SensorDropout ||
-                                   (f.action == FaultAction::Recover && f.sensor != Sensor::None);
-        if (sensor_action) {
-            if (f.sensor == Sensor::None || by_ids || by_group) {
-                rd.fail(t, nullptr,
-                        "a sensor action needs 'sensor' and no 'thrusters' or 'power_group'");
-            }
-        } else if (f.sensor != Sensor::None) {
-            rd.fail(t, "sensor", "only for action sensor_dropout or recover");
-        } else if (by_ids == by_group) {
-            rd.fail(t, nullptr, "give exactly one of 'thrusters' (ids) or 'power_group'");
-        } else if (by_ids) {
-            for (double id : rd.arr(t, "thrusters", true, 1, kMaxThrusters, -1e6, 1e6)) {
-                uint32_t i = 0;
-                while (i < n_thr && static_cast<double>(out.vessel.thr[i].id) != id) {
-                    ++i;
-                }
-                if (i == n_thr) {
-                    char buf[96];
-                    std::snprintf(buf, sizeof buf, "no thruster with id %g in the vessel file", id);
-                    rd.fail(t, "thrusters", buf);
-                    break;
-                }
-                f.thruster_mask |= 1u << i;
-            }
-        } else {
-            const double g = rd.num(t, "power_group", true, 0.0, -1e6, 1e6);
-            f.power_group = static_cast<int32_t>(g);
-            for (uint32_t i = 0; i < n_thr; ++i) {
-                if (static_cast<double>(out.vessel.thr[i].power_group) == g) {
-                    f.thruster_mask |= 1u << i;
-                }
-            }
-            if (rd.ok() && f.thruster_mask == 0) {
-                rd.fail(t, "power_group",
-                        "no thruster of the vessel is in power group " +
-                            std::to_string(f.power_group));
-            }
-        }
-        out.failures.push_back(f);
-    }
-
-    const uint32_t ns = hf_toml_aot_len(doc.get(), "thrust");
-    for (uint32_t k = 0; k < ns && rd.ok(); ++k) {
-        const int32_t t = hf_toml_aot_at(doc.get(), "thrust", k);
-        ThrustStep s;
-        s.line = hf_toml_table_line(doc.get(), t);
-        s.at_s = rd.num(t, "at_s", true, 0.0, 0.0, 1e7);
-        // one value per thruster, in vessel-file order
-        s.thrust_N = rd.arr(t, "thrust_N", true, n_thr, n_thr, -1e8, 1e8);
-        for (double a : rd.arr(t, "angle_deg", false, n_thr, n_thr, -360.0, 360.0)) {
-            s.angle_rad.push_back(a * kDeg);
-        }
-        out.thrust_script.push_back(s);
-    }
-    if (!rd.ok()) {
-        return false;
-    }
-    const auto by_time = [](const auto &a, const auto &b) { return a.at_s < b.at_s; };
-    std::stable_sort(out.failures.begin(), out.failures.end(), by_time);
-    std::stable_sort(out.thrust_script.begin(), out.thrust_script.end(), by_time);
     return true;
 }
 

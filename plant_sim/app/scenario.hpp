@@ -1,8 +1,8 @@
 /// @file scenario.hpp
 /// Scenario files of hf-plant (config/scenarios/*.toml, format in docs/scenarios.md): vessel,
 /// environment, set point or track, failure schedule, scripted open-loop thrust, timing.
-/// Read with the strict TOML parser of firmware/port/hf_toml.h. Units inside are SI with angles
-/// in radians; files use degrees (`*_deg`) at the edge.
+/// Read with the plant's own schema-checked TOML reader (hfplant/toml_reader.hpp, toml++). Units
+/// inside are SI with angles in radians; files use degrees (`*_deg`) at the edge.
 #pragma once
 
 #include <array>
@@ -10,13 +10,14 @@
 #include <string>
 #include <vector>
 
-#include "hf_vessel.h"
+#include "hfplant/vessel_file.hpp"
 
 namespace hfapp
 {
 
-/// Capacity of per-thruster arrays (equals HF_MAX_THRUSTERS and the LCM MAX_THRUSTERS).
+/// Capacity of per-thruster arrays (equals hfplant::kMaxThrusters and the LCM MAX_THRUSTERS).
 constexpr int kMaxThrusters = 16;
+static_assert(kMaxThrusters == static_cast<int>(hfplant::kMaxThrusters), "capacities differ");
 /// Capacity of the track (equals waypoints_t.MAX_WAYPOINTS).
 constexpr int kMaxWaypoints = 32;
 
@@ -107,7 +108,7 @@ struct Scenario {
     std::string name;
     std::string description;
     std::string vessel_path;      ///< resolved vessel file path (exists)
-    hf_vessel_t vessel{};         ///< the vessel file, loaded and checked (hf_vessel_load)
+    hfplant::VesselFile vessel;   ///< the vessel file, loaded and checked (load_vessel_file)
     double duration_s = 0.0;      ///< > 0
     double dt_s = 0.05;           ///< plant integration step, > 0
     double meas_period_s = 0.5;   ///< measurement (control) period, a multiple of dt_s
@@ -140,10 +141,10 @@ const char *fault_action_name(FaultAction a);
 /// Load and validate a scenario file and the vessel file it names. The vessel path is tried
 /// relative to the scenario's directory, then to repo_root (the source tree; may be empty).
 /// On error returns false and err is "file:line: table.key: what is wrong" (line omitted where
-/// none applies); vessel-file errors come from hf_vessel_load and name the vessel file. Every
-/// key is checked: unknown tables and keys are refused, numbers must be finite and in range,
-/// thruster ids and power groups must exist in the vessel, [[thrust]] arrays must have one
-/// element per thruster. Cost: two file parses.
+/// none applies); vessel-file errors come from hfplant::load_vessel_file and name the vessel
+/// file. Every key is checked: unknown tables and keys are refused, numbers must be finite and
+/// in range, thruster ids and power groups must exist in the vessel, [[thrust]] arrays must
+/// have one element per thruster. Cost: two file parses.
 bool load_scenario(const std::string &path, const std::string &repo_root, Scenario &out,
                    std::string &err);
 

@@ -451,10 +451,10 @@ namespace
 double rov_full_force(const VesselData &d, int axis, std::vector<ThrusterCommand> &cmd)
 {
     double f = 0.0;
-    cmd.assign(d.vessel.n_thrusters, ThrusterCommand{});
-    for (uint32_t i = 0; i < d.vessel.n_thrusters; ++i) {
-        const hf_thruster_cfg_t &t = d.vessel.thr[i];
-        if (t.type != HF_THR_FIXED) {
+    cmd.assign(d.vessel.thrusters.size(), ThrusterCommand{});
+    for (std::size_t i = 0; i < d.vessel.thrusters.size(); ++i) {
+        const ThrusterConfig &t = d.vessel.thrusters[i];
+        if (t.type != ThrusterType::Fixed) {
             continue;
         }
         const double c = axis == 0 ? std::cos(t.direction_rad) : std::sin(t.direction_rad);
@@ -466,7 +466,7 @@ double rov_full_force(const VesselData &d, int axis, std::vector<ThrusterCommand
 }
 } // namespace
 
-TEST(plant_hull, test_rov__top_speeds_match_seed_surge_1_2_sway_0_6)
+TEST(plant_hull, test_rov__top_speeds_match_rov_walsh_surge_1_2_sway_0_6)
 {
     for (int axis : {0, 1}) {
         std::vector<ThrusterCommand> cmd;
@@ -486,9 +486,10 @@ TEST(plant_hull, test_rov__top_speeds_match_seed_surge_1_2_sway_0_6)
             EXPECT_NEAR(s.u_m_s, 0.0, 1e-6);
         }
         EXPECT_NEAR(s.r_rad_s, 0.0, 1e-9);
-        std::printf("rov full %s force %.1f N, after 30 s: u %.4f m/s, v %.4f m/s (seed %s)\n",
-                    axis == 0 ? "surge" : "sway", f, s.u_m_s, s.v_m_s,
-                    axis == 0 ? "1.2 surge" : "0.6 sway");
+        std::printf(
+            "rov full %s force %.1f N, after 30 s: u %.4f m/s, v %.4f m/s ([ROV-Walsh] %s)\n",
+            axis == 0 ? "surge" : "sway", f, s.u_m_s, s.v_m_s,
+            axis == 0 ? "1.2 surge" : "0.6 sway");
     }
 }
 
@@ -501,9 +502,9 @@ TEST(plant_hull, test_rov__vertical_thrusters_drive_heave_against_buoyancy)
     }
     EXPECT_LT(p.state().z_m, 0.0);
     std::vector<ThrusterCommand> cmd(p.thruster_count());
-    for (uint32_t i = 0; i < rov_data().vessel.n_thrusters; ++i) {
-        const hf_thruster_cfg_t &t = rov_data().vessel.thr[i];
-        if (t.type == HF_THR_VERTICAL) {
+    for (std::size_t i = 0; i < rov_data().vessel.thrusters.size(); ++i) {
+        const ThrusterConfig &t = rov_data().vessel.thrusters[i];
+        if (t.type == ThrusterType::Vertical) {
             cmd[i].shaft_rps = std::sqrt(t.max_fwd_N / t.k_thrust_N_s2);
         }
     }

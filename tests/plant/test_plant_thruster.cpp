@@ -22,10 +22,10 @@ constexpr double kPi = 3.14159265358979323846;
 const std::string kTanker = std::string(HF_SOURCE_DIR) + "/config/vessels/shuttle_tanker.toml";
 const std::string kRov = std::string(HF_SOURCE_DIR) + "/config/vessels/rov_ukwial.toml";
 
-hf_thruster_cfg_t azimuth()
+ThrusterConfig azimuth()
 {
-    hf_thruster_cfg_t c{};
-    c.type = HF_THR_AZIMUTH;
+    ThrusterConfig c{};
+    c.type = ThrusterType::Azimuth;
     c.x_m = 100.0;
     c.y_m = 2.0;
     c.max_fwd_N = 350e3;
@@ -100,8 +100,8 @@ TEST(plant_thruster, test_thruster__full_rotation_azimuth_takes_shorter_way)
 
 TEST(plant_thruster, test_thruster__rudder_limited_and_astern_gives_no_side_force)
 {
-    hf_thruster_cfg_t cfg = azimuth();
-    cfg.type = HF_THR_MAIN_RUDDER;
+    ThrusterConfig cfg = azimuth();
+    cfg.type = ThrusterType::MainRudder;
     cfg.angle_min_rad = -35.0 * kPi / 180.0;
     cfg.angle_max_rad = 35.0 * kPi / 180.0;
     cfg.max_rev_N = 100e3;
@@ -129,7 +129,7 @@ TEST(plant_thruster, test_thruster__rudder_limited_and_astern_gives_no_side_forc
 
 TEST(plant_thruster, test_thruster__first_order_lag_and_speed_rate_limit)
 {
-    hf_thruster_cfg_t cfg = azimuth();
+    ThrusterConfig cfg = azimuth();
     cfg.time_const_s = 3.0;
     Thruster t(cfg);
     ThrusterCommand c;
@@ -157,7 +157,7 @@ TEST(plant_thruster, test_thruster__first_order_lag_and_speed_rate_limit)
 
 TEST(plant_thruster, test_thruster__failures_stop_stuck_feedback_lost_derate)
 {
-    hf_thruster_cfg_t cfg = azimuth();
+    ThrusterConfig cfg = azimuth();
     cfg.speed_rate_rps_s = 1.0;
     Thruster t(cfg);
     ThrusterCommand c;
@@ -299,7 +299,7 @@ TEST(plant_thruster, test_plant__random_garbage_commands_keep_state_finite)
         }
         for (std::size_t i = 0; i < p.thruster_count(); ++i) {
             const ThrusterFeedback fb = p.thruster_feedback(i);
-            const hf_thruster_cfg_t &c = p.vessel().vessel.thr[i];
+            const ThrusterConfig &c = p.vessel().vessel.thrusters[i];
             ASSERT_TRUE(std::isfinite(fb.true_thrust_N));
             ASSERT_LE(fb.true_thrust_N, c.max_fwd_N + 1e-6);
             ASSERT_GE(fb.true_thrust_N, -c.max_rev_N - 1e-6);
@@ -426,11 +426,11 @@ TEST(plant_vessel, test_vessel__shipped_files_load)
 {
     const VesselData t = load_vessel_data(kTanker);
     EXPECT_EQ(t.kind, VesselKind::Tanker3);
-    EXPECT_EQ(t.vessel.n_thrusters, 6u);
+    EXPECT_EQ(t.vessel.thrusters.size(), 6u);
     EXPECT_NEAR(t.tanker.mass_kg, 1025.0 * 1.78e5, 1.0);
     const VesselData r = load_vessel_data(kRov);
     EXPECT_EQ(r.kind, VesselKind::Rov4);
-    EXPECT_EQ(r.vessel.n_thrusters, 6u);
+    EXPECT_EQ(r.vessel.thrusters.size(), 6u);
 }
 
 TEST(plant_vessel, test_vessel__bad_plant_sections_are_refused_with_location)
@@ -443,7 +443,7 @@ TEST(plant_vessel, test_vessel__bad_plant_sections_are_refused_with_location)
         {"iz_kg_m2 = ", "iz_kg_m2 = -", "out of range"},
         {"model = \"tanker3\"", "model = \"barge\"", "model"},
         {"pos_rate_hz = 1.0", "pos_rate_hz = nan", "finite"},
-        {"[plant.rao]", "[plant.raos]", "[plant.raos]"},
+        {"[plant.rao]", "[plant.raos]", "plant.raos: unknown table"},
     };
     for (const Case &c : cases) {
         std::string text = base;

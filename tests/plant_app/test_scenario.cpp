@@ -115,7 +115,7 @@ TEST(scenario, test_scenario__base_text_is_valid)
     EXPECT_DOUBLE_EQ(sc.env.wind.from_rad, kPi);
 }
 
-TEST(scenario, test_scenario__tanker_env_files_match_seed_001)
+TEST(scenario, test_scenario__tanker_env_files_match_dp_tanker_environments)
 {
     const char *envs[] = {"1", "2", "3"};
     const double current_from[] = {180.0, 160.0, 145.0};
@@ -124,7 +124,7 @@ TEST(scenario, test_scenario__tanker_env_files_match_seed_001)
             const auto sc =
                 load_ok(std::string("config/scenarios/tanker_env") + envs[e] + "_" + fc + ".toml");
             EXPECT_EQ(sc.mode, hfapp::Mode::Dp);
-            EXPECT_EQ(sc.vessel.n_thrusters, 6u);
+            EXPECT_EQ(sc.vessel.thrusters.size(), 6u);
             EXPECT_DOUBLE_EQ(sc.env.waves.hs_m, 0.5);
             EXPECT_DOUBLE_EQ(sc.env.waves.tp_s, 8.64);
             EXPECT_DOUBLE_EQ(sc.env.waves.gamma, 1.0);
@@ -151,7 +151,7 @@ TEST(scenario, test_scenario__tanker_env_files_match_seed_001)
     }
 }
 
-TEST(scenario, test_scenario__rov_track_files_match_seed_000)
+TEST(scenario, test_scenario__rov_track_files_match_rov_walsh_track)
 {
     const double wp[6][3] = {{10, 10, 0},   {10, 90, 90}, {30, 90, 0},
                              {30, 10, 270}, {60, 10, 0},  {60, 90, 90}};

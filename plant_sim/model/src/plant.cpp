@@ -57,8 +57,8 @@ class PlantImpl
         } else {
             rov = RovModel(d.rov);
         }
-        for (uint32_t i = 0; i < d.vessel.n_thrusters; ++i) {
-            thr.emplace_back(d.vessel.thr[i]);
+        for (const ThrusterConfig &c : d.vessel.thrusters) {
+            thr.emplace_back(c);
         }
         waves = discretise(env);
         SecondOrder mode = env.second_order;

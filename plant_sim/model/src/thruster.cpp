@@ -15,13 +15,13 @@ double wrap_pi(double a)
     a = std::remainder(a, 2.0 * kPi);
     return a >= kPi ? a - 2.0 * kPi : a;
 }
-bool turns(hf_thruster_type_t t)
+bool turns(ThrusterType t)
 {
-    return t == HF_THR_AZIMUTH || t == HF_THR_MAIN_RUDDER;
+    return t == ThrusterType::Azimuth || t == ThrusterType::MainRudder;
 }
 } // namespace
 
-Thruster::Thruster(const hf_thruster_cfg_t &cfg) : cfg_(cfg)
+Thruster::Thruster(const ThrusterConfig &cfg) : cfg_(cfg)
 {
     if (turns(cfg_.type)) {
         angle_ = std::clamp(0.0, cfg_.angle_min_rad, cfg_.angle_max_rad);
@@ -31,7 +31,7 @@ Thruster::Thruster(const hf_thruster_cfg_t &cfg) : cfg_(cfg)
 
 bool Thruster::full_rotation() const
 {
-    return cfg_.type == HF_THR_AZIMUTH &&
+    return cfg_.type == ThrusterType::Azimuth &&
            cfg_.angle_max_rad - cfg_.angle_min_rad >= 2.0 * kPi - 1e-6;
 }
 
@@ -141,12 +141,12 @@ double Thruster::direction() const
 Force4 Thruster::force() const
 {
     Force4 f{0.0, 0.0, 0.0, 0.0};
-    if (cfg_.type == HF_THR_VERTICAL) {
+    if (cfg_.type == ThrusterType::Vertical) {
         f[2] = thrust_;
         return f;
     }
     double fx, fy;
-    if (cfg_.type == HF_THR_MAIN_RUDDER && thrust_ < 0.0) {
+    if (cfg_.type == ThrusterType::MainRudder && thrust_ < 0.0) {
         // astern: the rudder is outside the slipstream and gives no side force
         fx = thrust_ * std::cos(cfg_.direction_rad);
         fy = thrust_ * std::sin(cfg_.direction_rad);

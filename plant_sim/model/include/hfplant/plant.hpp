@@ -25,6 +25,8 @@
 /// (bad commands are refused and counted, see ThrusterFeedback).
 #pragma once
 
+#include "hfplant/error.hpp"
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -35,13 +37,6 @@
 
 namespace hfplant
 {
-
-/// Any error while loading or checking plant data ("file: [plant.x] key: what is wrong").
-class Error : public std::runtime_error
-{
-  public:
-    explicit Error(const std::string &what) : std::runtime_error(what) {}
-};
 
 /// Which model the vessel file selects with [plant] model = "tanker3" | "rov4".
 enum class VesselKind { Tanker3, Rov4 };

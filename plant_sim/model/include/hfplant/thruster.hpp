@@ -3,8 +3,8 @@
 /// rudder slew limit with the force along the ACTUAL angle while it turns, and failures.
 #pragma once
 
-#include "hf_vessel.h"
 #include "hfplant/plant.hpp"
+#include "hfplant/vessel_file.hpp"
 
 namespace hfplant
 {
@@ -18,8 +18,8 @@ class Thruster
     /// An idle tunnel thruster with zero rating (placeholder).
     Thruster() = default;
     /// At rest, angle 0 (clamped into the sector), healthy. cfg must be valid (the vessel
-    /// loader checks it).
-    explicit Thruster(const hf_thruster_cfg_t &cfg);
+    /// file reader, vessel_file.hpp, checks it).
+    explicit Thruster(const ThrusterConfig &cfg);
     /// New command (see ThrusterCommand for NaN handling). Ignored while StuckCommand.
     void command(const ThrusterCommand &c);
     /// Inject a failure (replaces any present one); value as for Plant::inject_failure.
@@ -33,7 +33,7 @@ class Thruster
     /// Reported and true values, fault flags (see ThrusterFeedback).
     ThrusterFeedback feedback() const;
     /// The configuration it was built from.
-    const hf_thruster_cfg_t &cfg() const
+    const ThrusterConfig &cfg() const
     {
         return cfg_;
     }
@@ -42,7 +42,7 @@ class Thruster
 
   private:
     bool full_rotation() const;
-    hf_thruster_cfg_t cfg_{};
+    ThrusterConfig cfg_{};
     // command
     double n_cmd_ = 0.0, a_cmd_ = 0.0;
     ThrusterCommand last_cmd_{};

@@ -1,12 +1,12 @@
 /// @file vessel_data.hpp
-/// The plant's view of a vessel file: the thrusters (filled by the firmware's vessel loader,
-/// firmware/port/hf_vessel_load.h) and the [plant.*] sections that only the plant reads.
+/// The plant's view of a vessel file: the vessel and its thrusters (the plant's own reader,
+/// hfplant/vessel_file.hpp) and the [plant.*] sections that only the plant reads.
 /// Every number is SI with angles in radians (the file uses degrees at the edge); each field's
 /// meaning, source and rationale are in docs/plant-model.md and next to the value in the file.
 #pragma once
 
-#include "hf_vessel.h"
 #include "hfplant/plant.hpp"
+#include "hfplant/vessel_file.hpp"
 
 #include <string>
 #include <vector>
@@ -16,8 +16,8 @@ namespace hfplant
 
 /// Force/moment coefficients against the angle of attack gamma in [0, pi] (0 = relative flow
 /// from ahead, pi/2 = from starboard, [DP-tanker] eq. 9), linear interpolation. Port side by
-/// symmetry: C_X(-g) = C_X(g), C_Y(-g) = -C_Y(g), C_N(-g) = -C_N(g). Sign convention of the
-/// seed's eq. 12: the load on the hull is -1/2 rho V^2 [A_x C_X, A_y C_Y, A_y L C_N], so a
+/// symmetry: C_X(-g) = C_X(g), C_Y(-g) = -C_Y(g), C_N(-g) = -C_N(g). Sign convention of
+/// [DP-tanker] eq. 12: the load on the hull is -1/2 rho V^2 [A_x C_X, A_y C_Y, A_y L C_N], so a
 /// drag-like C_X(0) > 0 pushes the hull aft in a head flow.
 struct CoeffTable {
     std::vector<double> gamma_rad; ///< strictly increasing, from 0 to pi
@@ -73,7 +73,8 @@ struct RaoParams {
     double yaw_gain = 0.0;               ///< yaw amplitude per (k A), rad / rad
 };
 
-/// Sensor suite (seed: GNSS/heading/rates for the tanker, USBL/compass/DVL/depth for the ROV).
+/// Sensor suite (GNSS/heading/rates for the tanker of [DP-tanker], USBL/compass/DVL/depth for
+/// the ROV of [ROV-Walsh]).
 struct SensorParams {
     double antenna_m[3] = {0.0, 0.0, 0.0}; ///< position antenna / transponder, body frame, m
     double pos_rate_hz = 1.0, heading_rate_hz = 10.0; ///< sample rates (others at heading rate)
@@ -91,16 +92,16 @@ struct SensorParams {
 struct VesselData {
     std::string source; ///< file name, for messages
     VesselKind kind = VesselKind::Tanker3;
-    hf_vessel_t vessel{}; ///< thrusters, geometry, control point (firmware loader)
-    TankerParams tanker;  ///< kind == Tanker3
-    RovParams rov;        ///< kind == Rov4
-    DriftParams drift;    ///< slow drift (tanker; ROV: zero coefficients allowed)
+    VesselFile vessel;   ///< thrusters, geometry, control point (load_vessel_file)
+    TankerParams tanker; ///< kind == Tanker3
+    RovParams rov;       ///< kind == Rov4
+    DriftParams drift;   ///< slow drift (tanker; ROV: zero coefficients allowed)
     RaoParams rao;
     SensorParams sensors;
 };
 
 /// Parse a vessel file into VesselData and check every value (finite, physical range).
-/// Throws Error("file:line: [plant.x] key: what is wrong").
+/// Throws Error("file:line: plant.x.key: what is wrong").
 VesselData load_vessel_data(const std::string &path);
 
 /// Check a VesselData built in code (same rules as the loader). Throws Error.
