@@ -63,17 +63,21 @@ if(NOT HF_CORE_ONLY)
   # the wheel) and share/holdfast/vessels/ (the vessel files). The installed hf-controller finds
   # liblcm through RUNPATH $ORIGIN/../lib. It is installed as a file and its RUNPATH edited after
   # the copy: install(TARGETS) would make CMake pad the build tree's RUNPATH with an empty entry
-  # (the current directory) to have room for its own edit.
-  if(TARGET hf-core)
-    install(TARGETS hf-core RUNTIME DESTINATION bin)
-  endif()
-  if(TARGET hf-controller AND HfLcm_FOUND)
-    install(PROGRAMS $<TARGET_FILE:hf-controller> DESTINATION bin)
-    install(CODE "file(RPATH_CHANGE FILE \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/bin/$<TARGET_FILE_NAME:hf-controller>\"
-                       OLD_RPATH \"${HF_LCM_LIBDIR}\" NEW_RPATH \"$ORIGIN/../lib\")")
-    install(FILES ${HF_LCM_LIBDIR}/liblcm.so.1 DESTINATION lib)
-  endif()
-  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/config/vessels DESTINATION share/holdfast)
+  # (the current directory) to have room for its own edit. Deferred to the end of this directory
+  # because firmware/ may define its LCM programs there.
+  function(hf_add_install_rules)
+    if(TARGET hf-core)
+      install(TARGETS hf-core RUNTIME DESTINATION bin)
+    endif()
+    if(TARGET hf-controller AND HfLcm_FOUND)
+      install(PROGRAMS $<TARGET_FILE:hf-controller> DESTINATION bin)
+      install(CODE "file(RPATH_CHANGE FILE \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/bin/$<TARGET_FILE_NAME:hf-controller>\"
+                         OLD_RPATH \"${HF_LCM_LIBDIR}\" NEW_RPATH \"$ORIGIN/../lib\")")
+      install(FILES ${HF_LCM_LIBDIR}/liblcm.so.1 DESTINATION lib)
+    endif()
+    install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/vessels DESTINATION share/holdfast)
+  endfunction()
+  cmake_language(DEFER CALL hf_add_install_rules)
   if(hf_with_plant)
     add_subdirectory(plant_sim)
   endif()
