@@ -9,3 +9,27 @@ target_compile_definitions(hf_port PRIVATE _POSIX_C_SOURCE=200809L)
 hf_target_warnings(hf_port)
 target_include_directories(hf_port PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hf_port PUBLIC hf_core)
+
+# hf_rt: real-time loop helpers of hf-controller (clock_nanosleep TIMER_ABSTIME, SCHED_FIFO,
+# mlockall, latency histogram). POSIX only, no LCM.
+add_library(hf_rt STATIC ${CMAKE_CURRENT_SOURCE_DIR}/hf_rt.c)
+target_compile_definitions(hf_rt PRIVATE _POSIX_C_SOURCE=200809L)
+hf_target_warnings(hf_rt)
+target_include_directories(hf_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+# hf_lcm_bridge: hf-controller's LCM codec and transport. It needs the generated C types
+# (hf_lcm_c, from lcm_types/, which the top level adds after firmware/ and only where LCM is
+# found), so the target is defined at the end of the top-level directory, and only if hf_lcm_c
+# exists then.
+function(hf_port_add_lcm_bridge)
+  if(NOT TARGET hf_lcm_c)
+    message(STATUS "hf_lcm_bridge: no LCM types (hf_lcm_c), not building the LCM bridge")
+    return()
+  endif()
+  add_library(hf_lcm_bridge STATIC ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/hf_lcm_bridge.c)
+  target_compile_definitions(hf_lcm_bridge PRIVATE _POSIX_C_SOURCE=200809L)
+  hf_target_warnings(hf_lcm_bridge)
+  target_include_directories(hf_lcm_bridge PUBLIC ${CMAKE_CURRENT_FUNCTION_LIST_DIR})
+  target_link_libraries(hf_lcm_bridge PUBLIC hf_core hf_lcm_c m)
+endfunction()
+cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL hf_port_add_lcm_bridge)

@@ -1,0 +1,487 @@
+/// @file hf_controller_main.c
+/// hf-controller: the controller process (docs/controller.md). Loads the vessel file, runs the
+/// core on LCM (hf_lcm_bridge) in lockstep with hf-plant or in a real-time periodic loop, and
+/// allocates nothing after start-up.
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hf_controller_app.h"
+#include "hf_lcm_bridge.h"
+#include "hf_rt.h"
+#include "hf_vessel_load.h"
+
+/// Exit codes.
+enum {
+    EXIT_OK = 0,    ///< run ended (duration, signal)
+    EXIT_SETUP = 1, ///< bad vessel file, core init error, LCM could not be opened
+    EXIT_USAGE = 2  ///< bad command line
+};
+
+/// Real-time default when --rate-hz is not given (vessel files carry no control rate).
+#define DEFAULT_RATE_HZ 10.0
+/// Largest accepted --rate-hz.
+#define MAX_RATE_HZ 10000.0
+/// SCHED_FIFO priority of the real-time loop.
+#define RT_PRIORITY 40
+/// Stack pre-faulted before the loop.
+#define RT_STACK_BYTES (256U * 1024U)
+/// Messages handled at most per real-time tick (the rest wait for the next tick).
+#define MAX_RX_PER_TICK 256
+
+#ifdef HF_CTL_HEAP_COUNT
+/// Heap calls (malloc, calloc, realloc, free, memalign family) of the whole process so far:
+/// provided by the counting allocator of the test build (tests/controller_app).
+unsigned long long hf_heap_calls(void);
+/// Ticks before the counting window starts, and its length.
+#define HEAP_WARMUP_TICKS 100U
+#define HEAP_WINDOW_TICKS 10000U
+#endif
+
+typedef struct {
+    const char *vessel;
+    bool lockstep;
+    double rate_hz; ///< 0 = not given
+    const char *lcm_url;
+    double duration_s; ///< 0 = until a signal
+    long status_every; ///< 0 = never
+    bool quiet;
+    bool help;
+} options_t;
+
+static volatile sig_atomic_t g_stop = 0;
+
+static void on_signal(int sig)
+{
+    g_stop = sig;
+}
+
+static const char k_usage[] =
+    "usage: hf-controller --vessel FILE [--lockstep | --rate-hz F] [--lcm-url URL]\n"
+    "                     [--duration S] [--status-every N] [--quiet] [--help]\n"
+    "  --vessel FILE     vessel file (config/vessels/*.toml, docs/vessel-file.md)\n"
+    "  --lockstep        one tick per HF_MEAS, answered with its seq (hf-plant --lockstep);\n"
+    "                    the tick period is the measurements' sim-time spacing\n"
+    "  --rate-hz F       real time: periodic loop at F Hz on the newest measurement\n"
+    "                    (default 10 Hz; 0 < F <= 10000)\n"
+    "  --lcm-url URL     LCM provider (default: $LCM_DEFAULT_URL, else\n"
+    "                    udpm://239.255.76.67:7667?ttl=0)\n"
+    "  --duration S      stop after S s of simulated time (lockstep) or wall time\n"
+    "  --status-every N  one status line on stderr every N ticks (default 0 = none)\n"
+    "  --quiet           no start-up notes or status lines (warnings and the summary stay)\n"
+    "exit status: 0 ok (also after SIGINT/SIGTERM), 1 bad vessel file or set-up error,\n"
+    "2 usage error. Behaviour and limits: docs/controller.md\n";
+
+static int usage_error(const char *fmt, const char *arg)
+{
+    (void)fputs("hf-controller: ", stderr);
+    (void)fprintf(stderr, fmt, arg);
+    (void)fputs(" (see --help)\n", stderr);
+    return EXIT_USAGE;
+}
+
+static bool parse_number(const char *s, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    const double v = strtod(s, &end);
+    if (end == s || *end != '\0' || errno != 0 || !isfinite(v)) {
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
+/// Returns 0 or EXIT_USAGE (message printed).
+static int parse_cli(int argc, char **argv, options_t *o)
+{
+    memset(o, 0, sizeof(*o));
+    bool seen_vessel = false, seen_rate = false, seen_url = false, seen_dur = false,
+         seen_status = false;
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            o->help = true;
+            continue;
+        }
+        if (strcmp(a, "--lockstep") == 0) {
+            if (o->lockstep) {
+                return usage_error("option '%s' given twice", a);
+            }
+            o->lockstep = true;
+            continue;
+        }
+        if (strcmp(a, "--quiet") == 0) {
+            o->quiet = true;
+            continue;
+        }
+        bool *seen = NULL;
+        if (strcmp(a, "--vessel") == 0) {
+            seen = &seen_vessel;
+        } else if (strcmp(a, "--rate-hz") == 0) {
+            seen = &seen_rate;
+        } else if (strcmp(a, "--lcm-url") == 0) {
+            seen = &seen_url;
+        } else if (strcmp(a, "--duration") == 0) {
+            seen = &seen_dur;
+        } else if (strcmp(a, "--status-every") == 0) {
+            seen = &seen_status;
+        } else if (a[0] == '-') {
+            return usage_error("unknown option '%s'", a);
+        } else {
+            return usage_error("unexpected argument '%s'", a);
+        }
+        if (*seen) {
+            return usage_error("option '%s' given twice", a);
+        }
+        *seen = true;
+        if (i + 1 >= argc) {
+            return usage_error("option '%s' needs a value", a);
+        }
+        const char *v = argv[++i];
+        double d = 0.0;
+        if (seen == &seen_vessel) {
+            o->vessel = v;
+        } else if (seen == &seen_url) {
+            if (v[0] == '\0') {
+                return usage_error("option '%s' needs a non-empty URL", a);
+            }
+            o->lcm_url = v;
+        } else if (seen == &seen_rate) {
+            if (!parse_number(v, &d) || d <= 0.0 || d > MAX_RATE_HZ) {
+                (void)fprintf(stderr,
+                              "hf-controller: option '--rate-hz' must be a number in (0, %g], "
+                              "got '%s' (see --help)\n",
+                              MAX_RATE_HZ, v);
+                return EXIT_USAGE;
+            }
+            o->rate_hz = d;
+        } else if (seen == &seen_dur) {
+            if (!parse_number(v, &d) || d <= 0.0) {
+                return usage_error("option '--duration' must be a number > 0, got '%s'", v);
+            }
+            o->duration_s = d;
+        } else {
+            if (!parse_number(v, &d) || d < 0.0 || d != floor(d) || d > 2147483647.0) {
+                return usage_error("option '--status-every' must be an integer >= 0, got '%s'", v);
+            }
+            o->status_every = (long)d;
+        }
+    }
+    if (o->help) {
+        return 0;
+    }
+    if (o->lockstep && seen_rate) {
+        return usage_error("%s", "--lockstep and --rate-hz exclude each other");
+    }
+    if (!seen_vessel) {
+        return usage_error("%s", "--vessel FILE is required");
+    }
+    return 0;
+}
+
+/* Everything the loop touches lives here, allocated once (no heap, not on the stack). */
+static hf_ctlapp_t g_app;
+static hf_lcm_bridge_t g_bridge;
+static hf_rt_period_t g_period;
+static hf_rt_hist_t g_tick_hist;
+static holdfast_thruster_command_t g_cmd;
+static holdfast_controller_status_t g_status;
+
+/// Counts of refusals / drops already reported on stderr (the first of each kind is).
+typedef struct {
+    uint32_t refused, dropped;
+} reported_t;
+
+static void report_new_problems(reported_t *r)
+{
+    const hf_ctlapp_counters_t *c = &g_app.count;
+    const uint32_t refused = c->sp_refused + c->wp_refused;
+    uint32_t dropped = c->fb_nonfinite + c->meas_bad;
+    for (unsigned k = 0; k < HF_BRIDGE_RX_COUNT; ++k) {
+        dropped += c->dropped[k];
+    }
+    if (refused > r->refused && r->refused == 0U) {
+        (void)fprintf(stderr, "hf-controller: refused: %s (further refusals are counted)\n",
+                      g_app.refusal != NULL ? g_app.refusal : "?");
+    }
+    if (dropped > r->dropped && r->dropped == 0U) {
+        (void)fprintf(stderr,
+                      "hf-controller: dropped an input message (wrong size or type, NaN where a "
+                      "value is required, or a wrong thruster count); further drops are counted\n");
+    }
+    r->refused = refused;
+    r->dropped = dropped;
+}
+
+static const char *mode_name(hf_bridge_mode_t m)
+{
+    switch (m) {
+    case HF_BRIDGE_MODE_IDLE:
+        return "IDLE";
+    case HF_BRIDGE_MODE_DP:
+        return "DP";
+    case HF_BRIDGE_MODE_TRACK:
+        return "TRACK";
+    case HF_BRIDGE_MODE_MANUAL:
+        return "MANUAL";
+    }
+    return "?";
+}
+
+static void status_line(void)
+{
+    const holdfast_controller_status_t *s = &g_status;
+    (void)fprintf(stderr,
+                  "hf-controller: tick %u  t_sim %.1f s  mode %s  cp_dist %.2f m  tau [%.3g %.3g "
+                  "%.3g]  avail 0x%x  refused %d  dropped %d  overruns %d\n",
+                  g_app.count.ticks, (double)s->meas_sim_time_us * 1e-6, mode_name(g_app.mode),
+                  s->cp_distance_m, s->tau_alloc[0], s->tau_alloc[1], s->tau_alloc[2],
+                  (unsigned)s->available_mask, s->n_refused, s->n_dropped, s->n_overruns);
+}
+
+/// Run one tick and publish its command and status. Returns the tick time, us.
+static int64_t tick_and_publish(bool lockstep)
+{
+    hf_ctlapp_tick_in_t ti;
+    memset(&ti, 0, sizeof(ti));
+    ti.now_us = hf_rt_wall_us();
+    ti.lockstep = lockstep;
+    if (!lockstep) {
+        ti.jitter_us = (int32_t)g_period.last_latency_us;
+        ti.jitter_max_us = (int32_t)g_period.hist.max_us;
+        ti.overruns = (uint32_t)g_period.overruns;
+    }
+    const int64_t t0 = hf_rt_mono_ns();
+    hf_ctlapp_tick(&g_app, &ti, &g_cmd, &g_status);
+    const int64_t dt_us = (hf_rt_mono_ns() - t0) / 1000;
+    g_status.tick_time_us = (int32_t)dt_us;
+    hf_rt_hist_add(&g_tick_hist, dt_us);
+    (void)hf_lcm_bridge_publish_cmd(&g_bridge, &g_cmd);
+    (void)hf_lcm_bridge_publish_status(&g_bridge, &g_status);
+    return dt_us;
+}
+
+static void print_summary(const options_t *o, const char *vessel_name, double run_s,
+                          unsigned long long heap_calls, uint32_t heap_ticks, bool heap_done)
+{
+    const hf_ctlapp_counters_t *c = &g_app.count;
+    FILE *f = stdout;
+    (void)fprintf(f, "hf-controller summary: vessel %s (%s)\n", vessel_name, o->vessel);
+    if (o->lockstep) {
+        (void)fprintf(f, "  mode              lockstep, tick period %.6g s, LCM %s\n",
+                      (double)g_app.dt_s, g_bridge.url);
+        (void)fprintf(f, "  ran               %.3f s of simulated time\n", run_s);
+    } else {
+        (void)fprintf(f, "  mode              real time %.6g Hz, LCM %s\n",
+                      1.0 / (double)g_app.dt_s, g_bridge.url);
+        (void)fprintf(f, "  ran               %.3f s wall time\n", run_s);
+    }
+    (void)fprintf(f, "  ticks             %u (core %u), final mode %s, core %s\n", c->ticks,
+                  c->core_ticks, mode_name(g_app.mode),
+                  g_app.core_ok ? "ok" : hf_status_str(g_app.core_status));
+    (void)fprintf(f, "  received          meas %u, feedback %u, set points %u, waypoints %u\n",
+                  c->rx[HF_BRIDGE_RX_MEAS], c->rx[HF_BRIDGE_RX_FEEDBACK],
+                  c->rx[HF_BRIDGE_RX_SETPOINT], c->rx[HF_BRIDGE_RX_WAYPOINTS]);
+    (void)fprintf(f,
+                  "  dropped           meas %u, feedback %u, set points %u, waypoints %u; meas "
+                  "with NaN channels %u, feedback with NaN %u\n",
+                  c->dropped[HF_BRIDGE_RX_MEAS], c->dropped[HF_BRIDGE_RX_FEEDBACK],
+                  c->dropped[HF_BRIDGE_RX_SETPOINT], c->dropped[HF_BRIDGE_RX_WAYPOINTS],
+                  c->meas_bad, c->fb_nonfinite);
+    (void)fprintf(f, "  refused inputs    set points %u, waypoints/track %u\n", c->sp_refused,
+                  c->wp_refused);
+    (void)fprintf(f,
+                  "  estimator         measurements rejected %u; saturated ticks %u; "
+                  "readiness changes %u\n",
+                  c->meas_rejected, c->saturated, c->ready_changes);
+    if (o->lockstep) {
+        (void)fprintf(f,
+                      "  lockstep          zero replies before the period was known %u, "
+                      "period mismatches %u\n",
+                      c->before_period, c->period_mismatch);
+    } else {
+        (void)fprintf(f, "  overruns          %llu (releases skipped %llu)\n",
+                      (unsigned long long)g_period.overruns, (unsigned long long)g_period.skipped);
+        (void)fprintf(f,
+                      "  jitter            p50 %u us, p99 %u us, max %u us (release latency, "
+                      "%llu releases)\n",
+                      hf_rt_hist_quantile_us(&g_period.hist, 0.5),
+                      hf_rt_hist_quantile_us(&g_period.hist, 0.99), g_period.hist.max_us,
+                      (unsigned long long)g_period.hist.n);
+    }
+    (void)fprintf(f, "  tick time         p50 %u us, p99 %u us, max %u us\n",
+                  hf_rt_hist_quantile_us(&g_tick_hist, 0.5),
+                  hf_rt_hist_quantile_us(&g_tick_hist, 0.99), g_tick_hist.max_us);
+    (void)fprintf(f, "  publish errors    %u\n", g_bridge.publish_errors);
+#ifdef HF_CTL_HEAP_COUNT
+    (void)fprintf(f,
+                  "  heap calls        %llu in %u steady-state ticks (%s; ticks %u..%u); %llu "
+                  "since start\n",
+                  heap_calls, heap_ticks, heap_done ? "window complete" : "window incomplete",
+                  HEAP_WARMUP_TICKS + 1U, HEAP_WARMUP_TICKS + heap_ticks, hf_heap_calls());
+#else
+    (void)heap_calls;
+    (void)heap_ticks;
+    (void)heap_done;
+#endif
+}
+
+int main(int argc, char **argv)
+{
+    options_t o;
+    const int pr = parse_cli(argc, argv, &o);
+    if (pr != 0) {
+        return pr;
+    }
+    if (o.help) {
+        (void)fputs(k_usage, stdout);
+        return EXIT_OK;
+    }
+
+    static hf_vessel_t vessel;
+    char err[512];
+    if (hf_vessel_load(o.vessel, &vessel, err, sizeof err) != HF_PORT_OK) {
+        (void)fprintf(stderr, "hf-controller: %s\n", err);
+        return EXIT_SETUP;
+    }
+    const double rate_hz = o.rate_hz > 0.0 ? o.rate_hz : DEFAULT_RATE_HZ;
+    const hf_real_t dt_s = o.lockstep ? HF_R(0.0) : (hf_real_t)(1.0 / rate_hz);
+    const hf_status_t ist = hf_ctlapp_init(&g_app, &vessel, dt_s);
+    if (ist != HF_OK) {
+        (void)fprintf(stderr, "hf-controller: %s: controller set-up failed: %s\n", o.vessel,
+                      hf_status_str(ist));
+        return EXIT_SETUP;
+    }
+    const int br = hf_lcm_bridge_open(&g_bridge, o.lcm_url, hf_ctlapp_rx, &g_app);
+    if (br != 0) {
+        (void)fprintf(stderr,
+                      "hf-controller: cannot open LCM at '%s' (%s; for udpm: is there a "
+                      "multicast route? see docs/lcm.md)\n",
+                      hf_lcm_bridge_url(o.lcm_url), strerror(-br));
+        return EXIT_SETUP;
+    }
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof(sa));
+    sa.sa_handler = on_signal;
+    (void)sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0; /* no SA_RESTART: the wait returns EINTR */
+    (void)sigaction(SIGINT, &sa, NULL);
+    (void)sigaction(SIGTERM, &sa, NULL);
+
+    if (!o.quiet) {
+        (void)fprintf(stderr, "hf-controller: vessel %s, %u thrusters; %s; LCM %s\n", vessel.name,
+                      vessel.n_thrusters, o.lockstep ? "lockstep" : "real time", g_bridge.url);
+    }
+    if (!o.lockstep) {
+        const hf_rt_setup_t rt = hf_rt_setup(RT_PRIORITY, RT_STACK_BYTES);
+        if (!rt.fifo || !rt.locked) {
+            (void)fprintf(stderr,
+                          "hf-controller: real time: %s%s%s%s%s; running anyway (timing is "
+                          "best effort, see docs/controller.md)\n",
+                          rt.fifo ? "" : "SCHED_FIFO not permitted (",
+                          rt.fifo ? "" : strerror(rt.fifo_errno), rt.fifo ? "" : ")",
+                          (!rt.fifo && !rt.locked) ? ", " : "",
+                          rt.locked ? "" : "memory not locked (mlockall refused)");
+        }
+    }
+
+    reported_t rep = {0U, 0U};
+    unsigned long long heap0 = 0ULL, heap_calls = 0ULL;
+    uint32_t heap_ticks = 0U;
+    bool heap_done = false;
+    (void)heap0;
+    int exit_code = EXIT_OK;
+    const int64_t wall0 = hf_rt_mono_ns();
+    int64_t sim0 = -1;
+    double run_s = 0.0;
+
+    if (!o.lockstep) {
+        (void)hf_rt_period_start(&g_period, (int64_t)llround(1e9 / rate_hz));
+    }
+    while (!g_stop) {
+        if (o.lockstep) {
+            const int r = hf_lcm_bridge_handle(&g_bridge, 200);
+            if (r == -EIO) {
+                (void)fprintf(stderr, "hf-controller: LCM receive failed; stopping\n");
+                exit_code = EXIT_SETUP;
+                break;
+            }
+            if (!g_app.meas_new) {
+                report_new_problems(&rep);
+                continue;
+            }
+        } else {
+            const int r = hf_rt_period_wait(&g_period);
+            if (r != 0) {
+                if (r == -EINTR) {
+                    continue;
+                }
+                (void)fprintf(stderr, "hf-controller: clock_nanosleep failed (%s); stopping\n",
+                              strerror(-r));
+                exit_code = EXIT_SETUP;
+                break;
+            }
+            for (int k = 0; k < MAX_RX_PER_TICK; ++k) {
+                const int h = hf_lcm_bridge_handle(&g_bridge, 0);
+                if (h <= 0) {
+                    break;
+                }
+            }
+        }
+        const bool fresh = g_app.meas_new;
+        const int64_t meas_sim = g_app.meas.sim_time_us;
+        (void)tick_and_publish(o.lockstep);
+        if (g_app.core_status != HF_OK) {
+            /* lockstep: the period learned from the measurements does not suit the vessel */
+            (void)fprintf(stderr,
+                          "hf-controller: %s: controller set-up failed for the tick "
+                          "period %.6g s: %s\n",
+                          o.vessel, (double)g_app.dt_s, hf_status_str(g_app.core_status));
+            exit_code = EXIT_SETUP;
+            break;
+        }
+        report_new_problems(&rep);
+        if (!o.quiet && o.status_every > 0 && g_app.count.ticks % (uint32_t)o.status_every == 0U) {
+            status_line();
+        }
+#ifdef HF_CTL_HEAP_COUNT
+        if (g_app.count.ticks == HEAP_WARMUP_TICKS) {
+            heap0 = hf_heap_calls();
+        } else if (g_app.count.ticks > HEAP_WARMUP_TICKS && !heap_done) {
+            heap_ticks = g_app.count.ticks - HEAP_WARMUP_TICKS;
+            heap_calls = hf_heap_calls() - heap0;
+            heap_done = heap_ticks >= HEAP_WINDOW_TICKS;
+        }
+#endif
+        if (o.lockstep) {
+            if (fresh) {
+                if (sim0 < 0) {
+                    sim0 = meas_sim;
+                }
+                run_s = (double)(meas_sim - sim0) * 1e-6;
+            }
+        } else {
+            run_s = (double)(hf_rt_mono_ns() - wall0) * 1e-9;
+        }
+        if (o.duration_s > 0.0 && run_s >= o.duration_s - 1e-9) {
+            break;
+        }
+    }
+
+    /* All stop, then the summary. */
+    hf_ctlapp_stop_cmd(&g_app, hf_rt_wall_us(), &g_cmd);
+    (void)hf_lcm_bridge_publish_cmd(&g_bridge, &g_cmd);
+    if (g_stop && !o.quiet) {
+        (void)fprintf(stderr, "hf-controller: %s: published the all-stop command, exiting\n",
+                      g_stop == SIGINT ? "SIGINT" : "SIGTERM");
+    }
+    print_summary(&o, vessel.name, run_s, heap_calls, heap_ticks, heap_done);
+    (void)fflush(stdout);
+    hf_lcm_bridge_close(&g_bridge);
+    return exit_code;
+}
