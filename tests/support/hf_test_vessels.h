@@ -3,6 +3,8 @@
 /// gains for the tanker) as C builders, for tests and benchmarks that link only the core and
 /// cannot read files. One copy, included by tests/core/test_controller.c and
 /// tests/bench/bench_control.c. Header-only: every function is static inline.
+/// Every number equals what hf_vessel_load gives for the file (thruster names excepted):
+/// tests/agreement/test_agreement.cpp compares them and fails on any drift.
 #ifndef HF_TEST_VESSELS_H
 #define HF_TEST_VESSELS_H
 
@@ -27,9 +29,18 @@ static inline void hf_tv_thr(hf_thruster_cfg_t *t, int32_t id, hf_thruster_type_
     t->k_thrust_N_s2 = (hf_real_t)k;
     t->angle_min_rad = (hf_real_t)(amin * HF_TV_DEG);
     t->angle_max_rad = (hf_real_t)(amax * HF_TV_DEG);
-    t->angle_rate_rad_s = HF_R(0.1);
-    t->speed_rate_rps_s = HF_R(1.0);
     t->power_group = group;
+}
+
+/* The file's z position and dynamics, converted as the loader does: angle_rate_deg_s -> rad/s
+ * (0 where it does not apply), speed_rate_rpm_s -> rev/s^2. */
+static inline void hf_tv_dyn(hf_thruster_cfg_t *t, double z, double angle_rate_deg_s,
+                             double speed_rate_rpm_s, double time_const_s)
+{
+    t->z_m = (hf_real_t)z;
+    t->angle_rate_rad_s = (hf_real_t)(angle_rate_deg_s * HF_TV_DEG);
+    t->speed_rate_rps_s = (hf_real_t)(speed_rate_rpm_s / 60.0);
+    t->time_const_s = (hf_real_t)time_const_s;
 }
 
 /* Per-axis hull data, gains and guidance limits (surge, sway, yaw). */
@@ -59,6 +70,12 @@ static inline hf_vessel_t hf_test_tanker(void)
     hf_tv_thr(&v.thr[3], 4, HF_THR_AZIMUTH, -118, 0, 0, 350e3, 210e3, 3.9e4, -180, 180, 3);
     hf_tv_thr(&v.thr[4], 5, HF_THR_TUNNEL, -126, 0, 90, 250e3, 250e3, 2.0e4, 0, 0, 4);
     hf_tv_thr(&v.thr[5], 6, HF_THR_MAIN_RUDDER, -135, 0, 0, 1500e3, 900e3, 6.7e5, -35, 35, 5);
+    hf_tv_dyn(&v.thr[0], 8, 0, 20, 2);
+    hf_tv_dyn(&v.thr[1], 8, 0, 20, 2);
+    hf_tv_dyn(&v.thr[2], 17, 9, 15, 3);
+    hf_tv_dyn(&v.thr[3], 17, 9, 15, 3);
+    hf_tv_dyn(&v.thr[4], 8, 0, 20, 2);
+    hf_tv_dyn(&v.thr[5], 10, 2.3, 6, 6);
     v.alloc_method = HF_ALLOC_MINPOWER;
     v.length_m = HF_R(278.0);
     v.control_point_m[0] = HF_R(120.0);
@@ -84,6 +101,9 @@ static inline hf_vessel_t hf_test_rov(void)
     hf_tv_thr(&v.thr[3], 4, HF_THR_FIXED, -0.5, 0.25, 135, 750, 750, 1.2, 0, 0, 4);
     hf_tv_thr(&v.thr[4], 5, HF_THR_VERTICAL, 0.3, 0, 0, 500, 500, 0.8, 0, 0, 5);
     hf_tv_thr(&v.thr[5], 6, HF_THR_VERTICAL, -0.3, 0, 0, 500, 500, 0.8, 0, 0, 6);
+    for (int i = 0; i < 6; ++i) {
+        hf_tv_dyn(&v.thr[i], 0, 0, 3000, 0.15);
+    }
     v.alloc_method = HF_ALLOC_WALSH;
     v.length_m = HF_R(1.5);
     const double m[3] = {120, 180, 25}, d[3] = {60, 150, 20};
