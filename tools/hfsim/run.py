@@ -133,6 +133,17 @@ def _stop(p, sig, timeout):
     return rc
 
 
+def udp_stats():
+    """This network namespace's UDP counters (/proc/net/snmp): InDatagrams, RcvbufErrors, ...
+    Non-zero RcvbufErrors = a receiver's socket buffer overflowed (datagrams lost)."""
+    try:
+        with open("/proc/net/snmp") as f:
+            rows = [line.split() for line in f if line.startswith("Udp:")]
+        return dict(zip(rows[0][1:], map(int, rows[1][1:])))
+    except (OSError, IndexError, ValueError):
+        return {}
+
+
 def run_inner(plan):
     """Start lcm-logger, the controller and the plant (in this order), wait for the plant,
     stop the others; returns a dict of process results. Must run inside a private network
@@ -143,7 +154,9 @@ def run_inner(plan):
     files = {k: open(os.path.join(plan.out, k), "w") for k in
              ("plant.out", "plant.err", "controller.out", "controller.err", "logger.out")}
     res = {}
-    logger = subprocess.Popen([logger_exe, "--lcm-url", URL, "-f", "-q",
+    # the logger is outside the lockstep handshake: when it is descheduled the run goes on at
+    # full speed, so it gets a large socket buffer (bounded by net.core.rmem_max)
+    logger = subprocess.Popen([logger_exe, "--lcm-url", URL + "&recv_buf_size=4194304", "-f", "-q",
                                os.path.join(plan.out, "lcm.log")],
                               stdout=files["logger.out"], stderr=subprocess.STDOUT)
     ctrl_cmd = [plan.controller, "--vessel", plan.vessel, "--lcm-url", URL, "--quiet"]
@@ -174,10 +187,21 @@ def run_inner(plan):
     res["plant_rc"] = plant.wait()
     res["wall_s"] = time.monotonic() - t0
     res["controller_rc"] = _stop(ctrl, signal.SIGTERM, 15.0)
-    time.sleep(0.3)  # the last messages reach the logger
+    # the logger may lag behind on a loaded machine: stop it only when lcm.log has stopped
+    # growing (it flushes every 100 ms), at most 60 s
+    log_path = os.path.join(plan.out, "lcm.log")
+    last, t_stable, t_end = -1, time.monotonic(), time.monotonic() + 60.0
+    while time.monotonic() < t_end:
+        size = os.path.getsize(log_path) if os.path.exists(log_path) else 0
+        if size != last:
+            last, t_stable = size, time.monotonic()
+        elif time.monotonic() - t_stable >= 1.0:
+            break
+        time.sleep(0.2)
     res["logger_rc"] = _stop(logger, signal.SIGINT, 15.0)
     for f in files.values():
         f.close()
+    res["udp_stats"] = udp_stats()
     with open(os.path.join(plan.out, "procs.json"), "w") as f:
         json.dump(res, f, indent=1)
     return res
@@ -364,6 +388,7 @@ def finish(plan, res):
     summ["plant"]["exit_code"] = res.get("plant_rc")
     summ["sim_s"] = summ["plant"].get("sim_s")
     summ["controller_exit_code"] = res.get("controller_rc")
+    summ["udp_stats"] = res.get("udp_stats", {})
     summ["controller_summary"] = parse_controller_summary(ctrl_text)
     if res.get("error"):
         summ["error"] = res["error"]
