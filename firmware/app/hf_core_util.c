@@ -121,8 +121,8 @@ bool hf_core_parse_ints(const char *s, int32_t *out, uint32_t n_max, uint32_t *n
 int hf_core_load_vessel(const char *cmd, const char *path, hf_vessel_t *out)
 {
     char err[512];
-    const hf_status_t st = hf_vessel_load(path, out, NULL, err, sizeof err);
-    if (st != HF_OK) {
+    const hf_port_status_t st = hf_vessel_load(path, out, err, sizeof err);
+    if (st != HF_PORT_OK) {
         (void)fprintf(stderr, "hf-core %s: %s\n", cmd, err);
         return HF_CORE_EXIT_BAD_FILE;
     }

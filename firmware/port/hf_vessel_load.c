@@ -23,25 +23,28 @@ typedef struct {
     const hf_toml_doc_t *doc;
     char *err;
     size_t err_len;
-    hf_status_t st;
+    hf_port_status_t st;
 } ld_t;
+
+/// Longest keyword value (thruster type, allocation method) + NUL; longer is out of range.
+enum { LD_WORD_CAP = 16 };
 
 /// Value constraints.
 typedef enum {
     C_ANY = 0,    ///< finite
     C_POS = 1,    ///< finite, > 0
     C_NONNEG = 2, ///< finite, >= 0
-    C_UNIT = 3,   ///< finite, in [0, 1]
-    C_FRAC = 4    ///< finite, in (0, 1]
+    C_UNIT = 3    ///< finite, in [0, 1]
 } constraint_t;
 
-static hf_status_t ld_fail(ld_t *L, hf_status_t st, uint32_t line, const char *field,
-                           const char *fmt, ...) HF_PRINTF_LIKE(5, 6);
+static hf_port_status_t ld_fail(ld_t *L, hf_port_status_t st, uint32_t line, const char *field,
+                                const char *fmt, ...) HF_PRINTF_LIKE(5, 6);
 
-static hf_status_t ld_fail(ld_t *L, hf_status_t st, uint32_t line, const char *field,
-                           const char *fmt, ...)
+/// Record the first error (status and "file:line: field: message"); later ones are dropped.
+static hf_port_status_t ld_fail(ld_t *L, hf_port_status_t st, uint32_t line, const char *field,
+                                const char *fmt, ...)
 {
-    if (L->st != HF_OK) {
+    if (L->st != HF_PORT_OK) {
         return L->st;
     }
     L->st = st;
@@ -71,8 +74,6 @@ static const char *constraint_text(constraint_t c)
         return "must be >= 0";
     case C_UNIT:
         return "must be in [0, 1]";
-    case C_FRAC:
-        return "must be in (0, 1]";
     case C_ANY:
         break;
     }
@@ -88,8 +89,6 @@ static bool constraint_ok(constraint_t c, double v)
         return v >= 0.0;
     case C_UNIT:
         return v >= 0.0 && v <= 1.0;
-    case C_FRAC:
-        return v > 0.0 && v <= 1.0;
     case C_ANY:
         break;
     }
@@ -114,25 +113,25 @@ static bool get_num(ld_t *L, int32_t t, const char *tname, const char *key, bool
     }
     if (e == NULL) {
         if (required) {
-            (void)ld_fail(L, HF_E_CONFIG, hf_toml_table_line(L->doc, t),
+            (void)ld_fail(L, HF_PORT_E_MISSING, hf_toml_table_line(L->doc, t),
                           field_name(fb, sizeof fb, tname, key), "missing (required)");
             return false;
         }
         return true;
     }
     if (e->type != HF_TOML_INT && e->type != HF_TOML_FLOAT) {
-        (void)ld_fail(L, HF_E_CONFIG, e->line, field_name(fb, sizeof fb, tname, key),
+        (void)ld_fail(L, HF_PORT_E_TYPE, e->line, field_name(fb, sizeof fb, tname, key),
                       "must be a number, not a %s", hf_toml_type_str(e->type));
         return false;
     }
     if (!isfinite(e->num)) {
-        (void)ld_fail(L, HF_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key),
+        (void)ld_fail(L, HF_PORT_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key),
                       "must be finite (got %s)", isnan(e->num) ? "nan" : "inf");
         return false;
     }
     if (!constraint_ok(c, e->num)) {
-        (void)ld_fail(L, HF_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key), "%s (got %g)",
-                      constraint_text(c), e->num);
+        (void)ld_fail(L, HF_PORT_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key),
+                      "%s (got %g)", constraint_text(c), e->num);
         return false;
     }
     *out = e->num;
@@ -146,32 +145,32 @@ static bool get_vec(ld_t *L, int32_t t, const char *tname, const char *key, uint
     char fb[96];
     const hf_toml_entry_t *e = hf_toml_get(L->doc, t, key);
     if (e == NULL) {
-        (void)ld_fail(L, HF_E_CONFIG, hf_toml_table_line(L->doc, t),
+        (void)ld_fail(L, HF_PORT_E_MISSING, hf_toml_table_line(L->doc, t),
                       field_name(fb, sizeof fb, tname, key), "missing (required, %u numbers)",
                       (unsigned)n);
         return false;
     }
     if (e->type != HF_TOML_ARRAY) {
-        (void)ld_fail(L, HF_E_CONFIG, e->line, field_name(fb, sizeof fb, tname, key),
+        (void)ld_fail(L, HF_PORT_E_TYPE, e->line, field_name(fb, sizeof fb, tname, key),
                       "must be an array of %u numbers, not a %s", (unsigned)n,
                       hf_toml_type_str(e->type));
         return false;
     }
     if (e->arr_len != n) {
-        (void)ld_fail(L, HF_E_CONFIG, e->line, field_name(fb, sizeof fb, tname, key),
+        (void)ld_fail(L, HF_PORT_E_TYPE, e->line, field_name(fb, sizeof fb, tname, key),
                       "must have %u elements (got %u)", (unsigned)n, (unsigned)e->arr_len);
         return false;
     }
     for (uint32_t k = 0; k < n; ++k) {
         const double v = L->doc->numbers[e->arr_off + k];
         if (!isfinite(v)) {
-            (void)ld_fail(L, HF_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key),
+            (void)ld_fail(L, HF_PORT_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key),
                           "element %u must be finite (got %s)", (unsigned)k,
                           isnan(v) ? "nan" : "inf");
             return false;
         }
         if (!constraint_ok(c, v)) {
-            (void)ld_fail(L, HF_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key),
+            (void)ld_fail(L, HF_PORT_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key),
                           "element %u %s (got %g)", (unsigned)k, constraint_text(c), v);
             return false;
         }
@@ -186,19 +185,19 @@ static bool get_str(ld_t *L, int32_t t, const char *tname, const char *key, size
     char fb[96];
     const hf_toml_entry_t *e = hf_toml_get(L->doc, t, key);
     if (e == NULL) {
-        (void)ld_fail(L, HF_E_CONFIG, hf_toml_table_line(L->doc, t),
+        (void)ld_fail(L, HF_PORT_E_MISSING, hf_toml_table_line(L->doc, t),
                       field_name(fb, sizeof fb, tname, key), "missing (required)");
         return false;
     }
     if (e->type != HF_TOML_STRING) {
-        (void)ld_fail(L, HF_E_CONFIG, e->line, field_name(fb, sizeof fb, tname, key),
+        (void)ld_fail(L, HF_PORT_E_TYPE, e->line, field_name(fb, sizeof fb, tname, key),
                       "must be a string, not a %s", hf_toml_type_str(e->type));
         return false;
     }
     const char *s = &L->doc->pool[e->str];
     const size_t len = strlen(s);
     if (len == 0 || len >= cap) {
-        (void)ld_fail(L, HF_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key),
+        (void)ld_fail(L, HF_PORT_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key),
                       "must have 1..%u characters (got %u)", (unsigned)(cap - 1U), (unsigned)len);
         return false;
     }
@@ -212,17 +211,17 @@ static bool get_int32(ld_t *L, int32_t t, const char *tname, const char *key, in
     char fb[96];
     const hf_toml_entry_t *e = hf_toml_get(L->doc, t, key);
     if (e == NULL) {
-        (void)ld_fail(L, HF_E_CONFIG, hf_toml_table_line(L->doc, t),
+        (void)ld_fail(L, HF_PORT_E_MISSING, hf_toml_table_line(L->doc, t),
                       field_name(fb, sizeof fb, tname, key), "missing (required)");
         return false;
     }
     if (e->type != HF_TOML_INT) {
-        (void)ld_fail(L, HF_E_CONFIG, e->line, field_name(fb, sizeof fb, tname, key),
+        (void)ld_fail(L, HF_PORT_E_TYPE, e->line, field_name(fb, sizeof fb, tname, key),
                       "must be an integer, not a %s", hf_toml_type_str(e->type));
         return false;
     }
     if (e->i64 < lo || e->i64 > INT32_MAX) {
-        (void)ld_fail(L, HF_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key),
+        (void)ld_fail(L, HF_PORT_E_RANGE, e->line, field_name(fb, sizeof fb, tname, key),
                       "must be in %lld..%ld (got %lld)", (long long)lo, (long)INT32_MAX,
                       (long long)e->i64);
         return false;
@@ -247,7 +246,7 @@ static bool check_keys(ld_t *L, int32_t t, const char *tname, const char *const 
             }
         }
         if (!ok) {
-            (void)ld_fail(L, HF_E_CONFIG, line, field_name(fb, sizeof fb, tname, k),
+            (void)ld_fail(L, HF_PORT_E_CONFIG, line, field_name(fb, sizeof fb, tname, k),
                           "unknown key (misspelt? see docs/vessel-file.md)");
             return false;
         }
@@ -260,10 +259,11 @@ static bool is_plant_table(const char *name)
     return strcmp(name, "plant") == 0 || strncmp(name, "plant.", 6) == 0;
 }
 
+/* Keys of the controller's tables. The plant-only ones (the hull particulars at the end of the
+ * [vessel] list) are the plant simulator's to read and check: accepted by name, not read. */
 static const char *const k_vessel_keys[] = {
-    "name",        "length_m",   "beam_m",          "draft_m",   "displacement_m3",
-    "block_coeff", "allocation", "control_point_m", "mass_diag", "damp_lin",
-    NULL};
+    "name",   "length_m", "allocation",      "control_point_m", "mass_diag", "damp_lin",
+    "beam_m", "draft_m",  "displacement_m3", "block_coeff",     NULL};
 static const char *const k_control_keys[] = {"kp", "kd", "ki", "ti_s", "bias_feedforward", NULL};
 static const char *const k_guidance_keys[] = {"max_speed_m_s", "max_yaw_rate_deg_s",
                                               "max_accel_m_s2", "max_yaw_accel_deg_s2", NULL};
@@ -292,7 +292,7 @@ static int32_t need_table(ld_t *L, const char *name)
 {
     const int32_t t = hf_toml_table(L->doc, name);
     if (t < 0 || L->doc->tables[t].implicit) {
-        (void)ld_fail(L, HF_E_CONFIG, 0, name, "missing table [%s]", name);
+        (void)ld_fail(L, HF_PORT_E_MISSING, 0, name, "missing table [%s]", name);
         return -1;
     }
     return t;
@@ -303,7 +303,7 @@ static hf_real_t R(double v)
     return (hf_real_t)v;
 }
 
-static bool load_vessel_table(ld_t *L, hf_vessel_t *v, hf_vessel_extra_t *x)
+static bool load_vessel_table(ld_t *L, hf_vessel_t *v)
 {
     char fb[96];
     const int32_t t = need_table(L, "vessel");
@@ -320,13 +320,7 @@ static bool load_vessel_table(ld_t *L, hf_vessel_t *v, hf_vessel_extra_t *x)
         return false;
     }
     v->length_m = R(d);
-    if (!get_num(L, t, "vessel", "beam_m", false, C_POS, &x->beam_m, NULL) ||
-        !get_num(L, t, "vessel", "draft_m", false, C_POS, &x->draft_m, NULL) ||
-        !get_num(L, t, "vessel", "displacement_m3", false, C_POS, &x->displacement_m3, NULL) ||
-        !get_num(L, t, "vessel", "block_coeff", false, C_FRAC, &x->block_coeff, NULL)) {
-        return false;
-    }
-    if (!get_str(L, t, "vessel", "allocation", 16, &s)) {
+    if (!get_str(L, t, "vessel", "allocation", LD_WORD_CAP, &s)) {
         return false;
     }
     if (strcmp(s, "walsh") == 0) {
@@ -336,9 +330,9 @@ static bool load_vessel_table(ld_t *L, hf_vessel_t *v, hf_vessel_extra_t *x)
     } else if (strcmp(s, "auto") == 0) {
         v->alloc_method = HF_ALLOC_AUTO;
     } else {
-        return ld_fail(L, HF_E_CONFIG, hf_toml_key_line(L->doc, t, "allocation"),
+        return ld_fail(L, HF_PORT_E_CONFIG, hf_toml_key_line(L->doc, t, "allocation"),
                        field_name(fb, sizeof fb, "vessel", "allocation"),
-                       "unknown method \"%s\" (walsh, minpower or auto)", s) == HF_OK;
+                       "unknown method \"%s\" (walsh, minpower or auto)", s) == HF_PORT_OK;
     }
     double a[3];
     if (!get_vec(L, t, "vessel", "control_point_m", 2, C_ANY, a)) {
@@ -385,8 +379,9 @@ static bool load_control(ld_t *L, hf_vessel_t *v)
     v->bias_feedforward = false;
     if (e != NULL) {
         if (e->type != HF_TOML_BOOL) {
-            return ld_fail(L, HF_E_CONFIG, e->line, "control.bias_feedforward",
-                           "must be true or false, not a %s", hf_toml_type_str(e->type)) == HF_OK;
+            return ld_fail(L, HF_PORT_E_TYPE, e->line, "control.bias_feedforward",
+                           "must be true or false, not a %s",
+                           hf_toml_type_str(e->type)) == HF_PORT_OK;
         }
         v->bias_feedforward = e->b;
     }
@@ -457,12 +452,12 @@ static bool load_depth(ld_t *L, hf_vessel_t *v)
     }
     const hf_toml_entry_t *e = hf_toml_get(L->doc, t, "enabled");
     if (e == NULL) {
-        return ld_fail(L, HF_E_CONFIG, hf_toml_table_line(L->doc, t), "depth.enabled",
-                       "missing (required when [depth] is present)") == HF_OK;
+        return ld_fail(L, HF_PORT_E_MISSING, hf_toml_table_line(L->doc, t), "depth.enabled",
+                       "missing (required when [depth] is present)") == HF_PORT_OK;
     }
     if (e->type != HF_TOML_BOOL) {
-        return ld_fail(L, HF_E_CONFIG, e->line, "depth.enabled", "must be true or false, not a %s",
-                       hf_toml_type_str(e->type)) == HF_OK;
+        return ld_fail(L, HF_PORT_E_TYPE, e->line, "depth.enabled",
+                       "must be true or false, not a %s", hf_toml_type_str(e->type)) == HF_PORT_OK;
     }
     const bool en = e->b;
     double kp = 0.0, kd = 0.0, ki = 0.0, m = 0.0, dmp = 0.0, vmax = 0.0;
@@ -481,8 +476,9 @@ static bool load_depth(ld_t *L, hf_vessel_t *v)
             any_vertical = any_vertical || v->thr[i].type == HF_THR_VERTICAL;
         }
         if (!any_vertical) {
-            return ld_fail(L, HF_E_CONFIG, e->line, field_name(fb, sizeof fb, "depth", "enabled"),
-                           "true needs at least one thruster of type \"vertical\"") == HF_OK;
+            return ld_fail(L, HF_PORT_E_CONFIG, e->line,
+                           field_name(fb, sizeof fb, "depth", "enabled"),
+                           "true needs at least one thruster of type \"vertical\"") == HF_PORT_OK;
         }
     }
     v->depth.enabled = en;
@@ -520,15 +516,15 @@ static bool load_thruster(ld_t *L, int32_t t, uint32_t idx, hf_thruster_cfg_t *t
         return false;
     }
     (void)snprintf(th->name, sizeof th->name, "%s", s);
-    if (!get_str(L, t, tn, "type", 16, &s)) {
+    if (!get_str(L, t, tn, "type", LD_WORD_CAP, &s)) {
         return false;
     }
     if (!parse_type(s, &th->type)) {
-        return ld_fail(L, HF_E_CONFIG, hf_toml_key_line(L->doc, t, "type"),
+        return ld_fail(L, HF_PORT_E_CONFIG, hf_toml_key_line(L->doc, t, "type"),
                        field_name(fb, sizeof fb, tn, "type"),
                        "unknown thruster type \"%s\" (tunnel, fixed, azimuth, main_rudder or "
                        "vertical)",
-                       s) == HF_OK;
+                       s) == HF_PORT_OK;
     }
     double pos[3];
     if (!get_vec(L, t, tn, "position_m", 3, C_ANY, pos)) {
@@ -544,9 +540,10 @@ static bool load_thruster(ld_t *L, int32_t t, uint32_t idx, hf_thruster_cfg_t *t
     bool has = false;
     if (th->type == HF_THR_VERTICAL) {
         if (hf_toml_get(L->doc, t, "direction_deg") != NULL) {
-            return ld_fail(L, HF_E_CONFIG, hf_toml_key_line(L->doc, t, "direction_deg"),
+            return ld_fail(L, HF_PORT_E_CONFIG, hf_toml_key_line(L->doc, t, "direction_deg"),
                            field_name(fb, sizeof fb, tn, "direction_deg"),
-                           "does not apply to a vertical thruster (+thrust is along +z)") == HF_OK;
+                           "does not apply to a vertical thruster (+thrust is along +z)") ==
+                   HF_PORT_OK;
         }
     } else if (!get_num(L, t, tn, "direction_deg", axial, C_ANY, &dir, &has)) {
         return false;
@@ -578,19 +575,19 @@ static bool load_thruster(ld_t *L, int32_t t, uint32_t idx, hf_thruster_cfg_t *t
         }
         const uint32_t line = hf_toml_key_line(L->doc, t, "angle_max_deg");
         if (amin > amax) {
-            return ld_fail(L, HF_E_RANGE, line, field_name(fb, sizeof fb, tn, "angle_max_deg"),
-                           "angle_min_deg (%g) > angle_max_deg (%g)", amin, amax) == HF_OK;
+            return ld_fail(L, HF_PORT_E_RANGE, line, field_name(fb, sizeof fb, tn, "angle_max_deg"),
+                           "angle_min_deg (%g) > angle_max_deg (%g)", amin, amax) == HF_PORT_OK;
         }
         if (amin < -360.0 || amax > 360.0 || amax - amin > 360.0) {
-            return ld_fail(L, HF_E_RANGE, line, field_name(fb, sizeof fb, tn, "angle_max_deg"),
+            return ld_fail(L, HF_PORT_E_RANGE, line, field_name(fb, sizeof fb, tn, "angle_max_deg"),
                            "sector [%g, %g] deg must lie in [-360, 360] and span <= 360 deg", amin,
-                           amax) == HF_OK;
+                           amax) == HF_PORT_OK;
         }
         if (th->type == HF_THR_MAIN_RUDDER &&
             !(amin > -90.0 && amax < 90.0 && amin <= 0.0 && amax >= 0.0)) {
-            return ld_fail(L, HF_E_RANGE, line, field_name(fb, sizeof fb, tn, "angle_max_deg"),
+            return ld_fail(L, HF_PORT_E_RANGE, line, field_name(fb, sizeof fb, tn, "angle_max_deg"),
                            "rudder limits [%g, %g] deg must contain 0 and lie within (-90, 90)",
-                           amin, amax) == HF_OK;
+                           amin, amax) == HF_PORT_OK;
         }
         th->angle_min_rad = R(amin * DEG2RAD);
         th->angle_max_rad = R(amax * DEG2RAD);
@@ -598,10 +595,10 @@ static bool load_thruster(ld_t *L, int32_t t, uint32_t idx, hf_thruster_cfg_t *t
     } else {
         for (size_t q = 0; q < sizeof angle_keys / sizeof angle_keys[0]; ++q) {
             if (hf_toml_get(L->doc, t, angle_keys[q]) != NULL) {
-                return ld_fail(L, HF_E_CONFIG, hf_toml_key_line(L->doc, t, angle_keys[q]),
+                return ld_fail(L, HF_PORT_E_CONFIG, hf_toml_key_line(L->doc, t, angle_keys[q]),
                                field_name(fb, sizeof fb, tn, angle_keys[q]),
                                "does not apply to a thruster of type \"%s\"",
-                               hf_thruster_type_str(th->type)) == HF_OK;
+                               hf_thruster_type_str(th->type)) == HF_PORT_OK;
             }
         }
     }
@@ -613,14 +610,15 @@ static bool load_thrusters(ld_t *L, hf_vessel_t *v)
     char fb[96];
     const uint32_t n = hf_toml_aot_len(L->doc, "thruster");
     if (n == 0) {
-        return ld_fail(L, HF_E_CONFIG, 0, "thruster", "no [[thruster]] entries") == HF_OK;
+        return ld_fail(L, HF_PORT_E_MISSING, 0, "thruster", "no [[thruster]] entries") ==
+               HF_PORT_OK;
     }
     if (n > HF_MAX_THRUSTERS) {
         const int32_t t = hf_toml_aot_at(L->doc, "thruster", HF_MAX_THRUSTERS);
         (void)snprintf(fb, sizeof fb, "thruster[%u]", (unsigned)HF_MAX_THRUSTERS);
-        return ld_fail(L, HF_E_CAPACITY, hf_toml_table_line(L->doc, t), fb,
+        return ld_fail(L, HF_PORT_E_CAPACITY, hf_toml_table_line(L->doc, t), fb,
                        "too many thrusters: %u, at most HF_MAX_THRUSTERS = %u", (unsigned)n,
-                       (unsigned)HF_MAX_THRUSTERS) == HF_OK;
+                       (unsigned)HF_MAX_THRUSTERS) == HF_PORT_OK;
     }
     v->n_thrusters = 0;
     for (uint32_t i = 0; i < n; ++i) {
@@ -631,11 +629,12 @@ static bool load_thrusters(ld_t *L, hf_vessel_t *v)
         for (uint32_t j = 0; j < i; ++j) {
             if (v->thr[j].id == v->thr[i].id) {
                 (void)snprintf(fb, sizeof fb, "thruster[%u].id", (unsigned)i);
-                return ld_fail(L, HF_E_CONFIG, hf_toml_key_line(L->doc, t, "id"), fb,
+                return ld_fail(L, HF_PORT_E_CONFIG, hf_toml_key_line(L->doc, t, "id"), fb,
                                "duplicate id %d (also thruster[%u], line %u)", (int)v->thr[i].id,
                                (unsigned)j,
-                               (unsigned)hf_toml_key_line(
-                                   L->doc, hf_toml_aot_at(L->doc, "thruster", j), "id")) == HF_OK;
+                               (unsigned)hf_toml_key_line(L->doc,
+                                                          hf_toml_aot_at(L->doc, "thruster", j),
+                                                          "id")) == HF_PORT_OK;
             }
         }
         v->n_thrusters = i + 1U;
@@ -655,8 +654,8 @@ static bool check_tables(ld_t *L)
             uint32_t line = 0;
             const char *k = hf_toml_key_at(L->doc, 0, 0, &line);
             if (k != NULL) {
-                return ld_fail(L, HF_E_CONFIG, line, k,
-                               "unknown top-level key (keys belong in a [table])") == HF_OK;
+                return ld_fail(L, HF_PORT_E_CONFIG, line, k,
+                               "unknown top-level key (keys belong in a [table])") == HF_PORT_OK;
             }
             continue;
         }
@@ -669,20 +668,20 @@ static bool check_tables(ld_t *L)
         }
         const bool is_aot = hf_toml_table_aot_index(L->doc, (int32_t)t) >= 0;
         if (ok && is_aot != (strcmp(name, "thruster") == 0)) {
-            return ld_fail(L, HF_E_CONFIG, hf_toml_table_line(L->doc, (int32_t)t), name,
+            return ld_fail(L, HF_PORT_E_CONFIG, hf_toml_table_line(L->doc, (int32_t)t), name,
                            is_aot ? "must be a [table], not an [[array of tables]]"
-                                  : "must be an [[array of tables]] ([[thruster]])") == HF_OK;
+                                  : "must be an [[array of tables]] ([[thruster]])") == HF_PORT_OK;
         }
         if (!ok) {
-            return ld_fail(L, HF_E_CONFIG, hf_toml_table_line(L->doc, (int32_t)t), name,
-                           "unknown table (misspelt? see docs/vessel-file.md)") == HF_OK;
+            return ld_fail(L, HF_PORT_E_CONFIG, hf_toml_table_line(L->doc, (int32_t)t), name,
+                           "unknown table (misspelt? see docs/vessel-file.md)") == HF_PORT_OK;
         }
     }
     return true;
 }
 
-hf_status_t hf_vessel_from_toml(const hf_toml_doc_t *doc, hf_vessel_t *out,
-                                hf_vessel_extra_t *extra, char *err, size_t err_len)
+hf_port_status_t hf_vessel_from_toml(const hf_toml_doc_t *doc, hf_vessel_t *out, char *err,
+                                     size_t err_len)
 {
     if (err != NULL && err_len > 0) {
         err[0] = '\0';
@@ -691,19 +690,16 @@ hf_status_t hf_vessel_from_toml(const hf_toml_doc_t *doc, hf_vessel_t *out,
         if (err != NULL && err_len > 0) {
             (void)snprintf(err, err_len, "hf_vessel_from_toml: NULL argument");
         }
-        return HF_E_ARG;
+        return HF_PORT_E_ARG;
     }
     ld_t L;
     L.doc = doc;
     L.err = err;
     L.err_len = err_len;
-    L.st = HF_OK;
-    hf_vessel_extra_t xdummy = {0.0, 0.0, 0.0, 0.0};
-    hf_vessel_extra_t *x = extra != NULL ? extra : &xdummy;
-    memset(x, 0, sizeof *x);
+    L.st = HF_PORT_OK;
     memset(out, 0, sizeof *out);
 
-    if (!check_tables(&L) || !load_vessel_table(&L, out, x) || !load_control(&L, out) ||
+    if (!check_tables(&L) || !load_vessel_table(&L, out) || !load_control(&L, out) ||
         !load_guidance(&L, out) || !load_estimator(&L, out) || !load_thrusters(&L, out) ||
         !load_depth(&L, out)) {
         return L.st;
@@ -712,24 +708,23 @@ hf_status_t hf_vessel_from_toml(const hf_toml_doc_t *doc, hf_vessel_t *out,
     /* The layout must act in surge, sway and yaw with every thruster working. */
     hf_cfgmat_t cm_storage; /* about 1 KB; port code runs on a Linux stack */
     hf_cfgmat_t *cm = &cm_storage;
-    hf_status_t st = hf_cfgmat_build(cm, out);
+    const hf_status_t st = hf_cfgmat_build(cm, out);
     if (st != HF_OK) {
-        return ld_fail(&L, st, 0, "thruster", "cannot build the configuration matrix: %s",
-                       hf_status_str(st));
+        return ld_fail(&L, hf_port_status_from_core(st), 0, "thruster",
+                       "cannot build the configuration matrix: %s", hf_status_str(st));
     }
     const uint64_t all = cm->m >= 64 ? ~(uint64_t)0 : (((uint64_t)1 << cm->m) - 1U);
     const uint32_t rank = hf_cfgmat_rank(cm, all);
     if (rank < HF_DOF) {
-        return ld_fail(&L, HF_E_UNDERACTUATED, 0, "thruster",
+        return ld_fail(&L, HF_PORT_E_UNDERACTUATED, 0, "thruster",
                        "the horizontal thrusters cannot control surge, sway and yaw (rank of T "
                        "over all %u columns is %u < 3)",
                        (unsigned)cm->m, (unsigned)rank);
     }
-    return HF_OK;
+    return HF_PORT_OK;
 }
 
-hf_status_t hf_vessel_load(const char *path, hf_vessel_t *out, hf_vessel_extra_t *extra, char *err,
-                           size_t err_len)
+hf_port_status_t hf_vessel_load(const char *path, hf_vessel_t *out, char *err, size_t err_len)
 {
     if (err != NULL && err_len > 0) {
         err[0] = '\0';
@@ -738,23 +733,19 @@ hf_status_t hf_vessel_load(const char *path, hf_vessel_t *out, hf_vessel_extra_t
         if (err != NULL && err_len > 0) {
             (void)snprintf(err, err_len, "hf_vessel_load: NULL argument");
         }
-        return HF_E_ARG;
+        return HF_PORT_E_ARG;
     }
     hf_toml_doc_t *doc = malloc(sizeof *doc);
     if (doc == NULL) {
         if (err != NULL && err_len > 0) {
             (void)snprintf(err, err_len, "%s: out of memory", path);
         }
-        return HF_E_ARG;
+        return HF_PORT_E_NOMEM;
     }
-    hf_status_t st;
-    const hf_toml_status_t ts = hf_toml_load(doc, path, err, err_len);
-    if (ts == HF_TOML_E_IO || ts == HF_TOML_E_ARG) {
-        st = HF_E_ARG;
-    } else if (ts != HF_TOML_OK) {
-        st = ts == HF_TOML_E_CAPACITY ? HF_E_CAPACITY : HF_E_CONFIG;
-    } else {
-        st = hf_vessel_from_toml(doc, out, extra, err, err_len);
+    /* The parser's status (I/O, syntax, capacity, memory) is already a port status. */
+    hf_port_status_t st = hf_toml_load(doc, path, err, err_len);
+    if (st == HF_PORT_OK) {
+        st = hf_vessel_from_toml(doc, out, err, err_len);
     }
     free(doc);
     return st;

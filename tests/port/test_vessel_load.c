@@ -136,11 +136,11 @@ static void test_vessel_load__base_fixture_is_valid(void **state)
     (void)state;
     char path[512];
     write_file("base", kBase, path, sizeof path);
-    hf_status_t st = hf_vessel_load(path, &g_v, NULL, g_err, sizeof g_err);
-    if (st != HF_OK) {
+    hf_port_status_t st = hf_vessel_load(path, &g_v, g_err, sizeof g_err);
+    if (st != HF_PORT_OK) {
         print_error("%s\n", g_err);
     }
-    assert_int_equal(st, HF_OK);
+    assert_int_equal(st, HF_PORT_OK);
     assert_string_equal(g_err, "");
     assert_int_equal(g_v.n_thrusters, 2);
     /* azimuth without direction_deg: zero-command angle 0 */
@@ -151,19 +151,14 @@ static void test_vessel_load__base_fixture_is_valid(void **state)
 static void test_vessel_load__shuttle_tanker_has_the_dp_tanker_values_in_si(void **state)
 {
     (void)state;
-    hf_vessel_extra_t x;
-    hf_status_t st = hf_vessel_load(VESSELS "shuttle_tanker.toml", &g_v, &x, g_err, sizeof g_err);
-    if (st != HF_OK) {
+    hf_port_status_t st = hf_vessel_load(VESSELS "shuttle_tanker.toml", &g_v, g_err, sizeof g_err);
+    if (st != HF_PORT_OK) {
         print_error("%s\n", g_err);
     }
-    assert_int_equal(st, HF_OK);
+    assert_int_equal(st, HF_PORT_OK);
     assert_string_equal(g_v.name, "shuttle_tanker");
     assert_int_equal(g_v.alloc_method, HF_ALLOC_MINPOWER);
     assert_near_rel((double)g_v.length_m, 278.0);
-    assert_near_rel(x.beam_m, 48.7);
-    assert_near_rel(x.draft_m, 17.0);
-    assert_near_rel(x.displacement_m3, 1.78e5);
-    assert_near_rel(x.block_coeff, 0.77);
     assert_near_rel((double)g_v.control_point_m[0], 120.0);
     assert_near_rel((double)g_v.mass_diag[2], 1.45e12);
     assert_near_rel((double)g_v.damp_lin[1], 4.0e6);
@@ -216,11 +211,11 @@ static void test_vessel_load__shuttle_tanker_has_the_dp_tanker_values_in_si(void
 static void test_vessel_load__rov_has_a_walsh_x_layout_and_depth_loop(void **state)
 {
     (void)state;
-    hf_status_t st = hf_vessel_load(VESSELS "rov_ukwial.toml", &g_v, NULL, g_err, sizeof g_err);
-    if (st != HF_OK) {
+    hf_port_status_t st = hf_vessel_load(VESSELS "rov_ukwial.toml", &g_v, g_err, sizeof g_err);
+    if (st != HF_PORT_OK) {
         print_error("%s\n", g_err);
     }
-    assert_int_equal(st, HF_OK);
+    assert_int_equal(st, HF_PORT_OK);
     assert_int_equal(g_v.alloc_method, HF_ALLOC_WALSH);
     assert_int_equal(g_v.n_thrusters, 6);
     assert_int_equal(g_v.thr[4].type, HF_THR_VERTICAL);
@@ -235,7 +230,7 @@ static void test_vessel_load__rov_has_a_walsh_x_layout_and_depth_loop(void **sta
     }
     /* T = Q W' with W' = sequency rows 1, 2, 3 of W4 (walsh-allocation.md). */
     static hf_cfgmat_t cm;
-    assert_int_equal(hf_cfgmat_build(&cm, &g_v), HF_OK);
+    assert_int_equal(hf_cfgmat_build(&cm, &g_v), HF_PORT_OK);
     assert_int_equal(cm.m, 4);
     static const int w[3][4] = {{1, 1, -1, -1}, {1, -1, -1, 1}, {1, -1, 1, -1}};
     const double c = cos(PI / 4.0);
@@ -250,13 +245,13 @@ static void test_vessel_load__rov_has_a_walsh_x_layout_and_depth_loop(void **sta
 /* ---- one test per class of bad file ----------------------------------------------------- */
 
 /// Load text, expect status st and a message "<path>:<line>: <msg...>" (line 0: no line).
-static void expect_refusal(const char *name, const char *text, hf_status_t st, unsigned line,
+static void expect_refusal(const char *name, const char *text, hf_port_status_t st, unsigned line,
                            const char *msg)
 {
     char path[512], want[600];
     write_file(name, text, path, sizeof path);
     memset(&g_v, 0x5a, sizeof g_v);
-    const hf_status_t got = hf_vessel_load(path, &g_v, NULL, g_err, sizeof g_err);
+    const hf_port_status_t got = hf_vessel_load(path, &g_v, g_err, sizeof g_err);
     if (line > 0) {
         (void)snprintf(want, sizeof want, "%s:%u: ", path, line);
     } else {
@@ -274,12 +269,12 @@ static void expect_refusal(const char *name, const char *text, hf_status_t st, u
 static void test_vessel_load__missing_field_is_named(void **state)
 {
     (void)state;
-    expect_refusal("missing", edit(kBase, "max_thrust_fwd_N = 2000.0\n", ""), HF_E_CONFIG, 33,
+    expect_refusal("missing", edit(kBase, "max_thrust_fwd_N = 2000.0\n", ""), HF_PORT_E_MISSING, 33,
                    "thruster[1].max_thrust_fwd_N: missing");
     expect_refusal("missing_table",
                    edit(kBase, "[estimator]\nwave_peak_period_s = 8.0\nwave_damping = 0.1\n", ""),
-                   HF_E_CONFIG, 0, "missing table [estimator]");
-    expect_refusal("missing_dir", edit(kBase, "direction_deg = 90.0\n", ""), HF_E_CONFIG, 21,
+                   HF_PORT_E_MISSING, 0, "missing table [estimator]");
+    expect_refusal("missing_dir", edit(kBase, "direction_deg = 90.0\n", ""), HF_PORT_E_MISSING, 21,
                    "thruster[0].direction_deg: missing");
 }
 
@@ -287,35 +282,35 @@ static void test_vessel_load__nan_and_inf_are_refused(void **state)
 {
     (void)state;
     expect_refusal("nan", edit(kBase, "max_thrust_fwd_N = 2000.0", "max_thrust_fwd_N = nan"),
-                   HF_E_RANGE, 38, "thruster[1].max_thrust_fwd_N: must be finite (got nan)");
+                   HF_PORT_E_RANGE, 38, "thruster[1].max_thrust_fwd_N: must be finite (got nan)");
     expect_refusal("inf", edit(kBase, "[1000.0, 1500.0, 8000.0]", "[1000.0, -inf, 8000.0]"),
-                   HF_E_RANGE, 6, "vessel.mass_diag: element 1 must be finite (got inf)");
-    expect_refusal("inf_pos", edit(kBase, "[-4.0, 0.0, 1.0]", "[-4.0, 0.0, inf]"), HF_E_RANGE, 37,
-                   "thruster[1].position_m: element 2 must be finite");
+                   HF_PORT_E_RANGE, 6, "vessel.mass_diag: element 1 must be finite (got inf)");
+    expect_refusal("inf_pos", edit(kBase, "[-4.0, 0.0, 1.0]", "[-4.0, 0.0, inf]"), HF_PORT_E_RANGE,
+                   37, "thruster[1].position_m: element 2 must be finite");
 }
 
 static void test_vessel_load__negative_max_thrust_is_refused(void **state)
 {
     (void)state;
     expect_refusal("neg_rev", edit(kBase, "max_thrust_rev_N = 800.0", "max_thrust_rev_N = -800.0"),
-                   HF_E_RANGE, 28, "thruster[0].max_thrust_rev_N: must be >= 0 (got -800)");
+                   HF_PORT_E_RANGE, 28, "thruster[0].max_thrust_rev_N: must be >= 0 (got -800)");
     expect_refusal("zero_fwd", edit(kBase, "max_thrust_fwd_N = 1000.0", "max_thrust_fwd_N = 0"),
-                   HF_E_RANGE, 27, "thruster[0].max_thrust_fwd_N: must be > 0 (got 0)");
+                   HF_PORT_E_RANGE, 27, "thruster[0].max_thrust_fwd_N: must be > 0 (got 0)");
 }
 
 static void test_vessel_load__unknown_type_or_method_is_refused(void **state)
 {
     (void)state;
-    expect_refusal("type", edit(kBase, "type = \"azimuth\"", "type = \"azimut\""), HF_E_CONFIG, 36,
-                   "thruster[1].type: unknown thruster type \"azimut\"");
-    expect_refusal("method", edit(kBase, "\"minpower\"", "\"min-power\""), HF_E_CONFIG, 4,
+    expect_refusal("type", edit(kBase, "type = \"azimuth\"", "type = \"azimut\""), HF_PORT_E_CONFIG,
+                   36, "thruster[1].type: unknown thruster type \"azimut\"");
+    expect_refusal("method", edit(kBase, "\"minpower\"", "\"min-power\""), HF_PORT_E_CONFIG, 4,
                    "vessel.allocation: unknown method \"min-power\"");
 }
 
 static void test_vessel_load__duplicate_id_is_refused(void **state)
 {
     (void)state;
-    expect_refusal("dup", edit(kBase, "id = 2\n", "id = 1\n"), HF_E_CONFIG, 34,
+    expect_refusal("dup", edit(kBase, "id = 2\n", "id = 1\n"), HF_PORT_E_CONFIG, 34,
                    "thruster[1].id: duplicate id 1 (also thruster[0], line 22)");
 }
 
@@ -337,7 +332,7 @@ static void test_vessel_load__too_many_thrusters_is_refused(void **state)
     (void)snprintf(msg, sizeof msg, "too many thrusters: %d, at most HF_MAX_THRUSTERS = %d",
                    HF_MAX_THRUSTERS + 1, HF_MAX_THRUSTERS);
     /* Thruster HF_MAX_THRUSTERS + 1 starts 46 + 12 (HF_MAX_THRUSTERS - 2) + 1 lines in. */
-    expect_refusal("many", text, HF_E_CAPACITY, 46U + 12U * (HF_MAX_THRUSTERS - 2U) + 1U, msg);
+    expect_refusal("many", text, HF_PORT_E_CAPACITY, 46U + 12U * (HF_MAX_THRUSTERS - 2U) + 1U, msg);
 }
 
 static void test_vessel_load__angle_min_above_max_is_refused(void **state)
@@ -345,30 +340,30 @@ static void test_vessel_load__angle_min_above_max_is_refused(void **state)
     (void)state;
     const char *t = edit(kBase, "angle_min_deg = -180.0", "angle_min_deg = 90.0");
     t = edit(t, "angle_max_deg = 180.0", "angle_max_deg = 45.0");
-    expect_refusal("angles", t, HF_E_RANGE, 42,
+    expect_refusal("angles", t, HF_PORT_E_RANGE, 42,
                    "thruster[1].angle_max_deg: angle_min_deg (90) > angle_max_deg (45)");
     /* A rudder must stay within (-90, 90) deg and contain 0. */
     expect_refusal("rudder", edit(kBase, "type = \"azimuth\"", "type = \"main_rudder\""),
-                   HF_E_RANGE, 42, "rudder limits [-180, 180] deg must contain 0");
+                   HF_PORT_E_RANGE, 42, "rudder limits [-180, 180] deg must contain 0");
     expect_refusal("rate", edit(kBase, "angle_rate_deg_s = 10.0", "angle_rate_deg_s = 0.0"),
-                   HF_E_RANGE, 43, "thruster[1].angle_rate_deg_s: must be > 0");
+                   HF_PORT_E_RANGE, 43, "thruster[1].angle_rate_deg_s: must be > 0");
 }
 
 static void test_vessel_load__non_positive_coefficients_are_refused(void **state)
 {
     (void)state;
     expect_refusal("k", edit(kBase, "thrust_coeff_N_s2 = 3.0", "thrust_coeff_N_s2 = 0.0"),
-                   HF_E_RANGE, 40, "thruster[1].thrust_coeff_N_s2: must be > 0 (got 0)");
+                   HF_PORT_E_RANGE, 40, "thruster[1].thrust_coeff_N_s2: must be > 0 (got 0)");
     expect_refusal("mass", edit(kBase, "[1000.0, 1500.0, 8000.0]", "[1000.0, 1500.0, -1.0]"),
-                   HF_E_RANGE, 6, "vessel.mass_diag: element 2 must be > 0");
-    expect_refusal("ti", edit(kBase, "ti_s = 10.0", "ti_s = 0.0"), HF_E_RANGE, 12,
+                   HF_PORT_E_RANGE, 6, "vessel.mass_diag: element 2 must be > 0");
+    expect_refusal("ti", edit(kBase, "ti_s = 10.0", "ti_s = 0.0"), HF_PORT_E_RANGE, 12,
                    "control.ti_s: must be > 0");
-    expect_refusal("zeta", edit(kBase, "wave_damping = 0.1", "wave_damping = 1.5"), HF_E_RANGE, 20,
-                   "estimator.wave_damping: must be in [0, 1]");
+    expect_refusal("zeta", edit(kBase, "wave_damping = 0.1", "wave_damping = 1.5"), HF_PORT_E_RANGE,
+                   20, "estimator.wave_damping: must be in [0, 1]");
     expect_refusal("srate",
                    edit(kBase, "speed_rate_rpm_s = 10.0\ntime_const_s = 1.0",
                         "speed_rate_rpm_s = -1.0\ntime_const_s = 1.0"),
-                   HF_E_RANGE, 30, "thruster[0].speed_rate_rpm_s: must be > 0");
+                   HF_PORT_E_RANGE, 30, "thruster[0].speed_rate_rpm_s: must be > 0");
 }
 
 static void test_vessel_load__layout_without_rank_3_is_refused(void **state)
@@ -376,42 +371,42 @@ static void test_vessel_load__layout_without_rank_3_is_refused(void **state)
     (void)state;
     /* Bow tunnel turned to push forward: X from both, Y and N only through the azimuth's fy. */
     expect_refusal("rank", edit(kBase, "direction_deg = 90.0", "direction_deg = 0.0"),
-                   HF_E_UNDERACTUATED, 0, "rank of T over all 3 columns is 2 < 3");
+                   HF_PORT_E_UNDERACTUATED, 0, "rank of T over all 3 columns is 2 < 3");
 }
 
 static void test_vessel_load__unknown_key_or_table_is_refused(void **state)
 {
     (void)state;
-    expect_refusal("key", edit(kBase, "ti_s = 10.0", "ti_sec = 10.0"), HF_E_CONFIG, 12,
+    expect_refusal("key", edit(kBase, "ti_s = 10.0", "ti_sec = 10.0"), HF_PORT_E_CONFIG, 12,
                    "control.ti_sec: unknown key");
     expect_refusal("thr_key", edit(kBase, "power_group = 2\n", "power_group = 2\nnmae = \"x\"\n"),
-                   HF_E_CONFIG, 47, "thruster[1].nmae: unknown key");
+                   HF_PORT_E_CONFIG, 47, "thruster[1].nmae: unknown key");
     char text[8192];
     (void)snprintf(text, sizeof text, "%s[vessle]\nx = 1\n", kBase);
-    expect_refusal("table", text, HF_E_CONFIG, 47, "vessle: unknown table");
+    expect_refusal("table", text, HF_PORT_E_CONFIG, 47, "vessle: unknown table");
     (void)snprintf(text, sizeof text, "foo = 1\n%s", kBase);
-    expect_refusal("top", text, HF_E_CONFIG, 1, "foo: unknown top-level key");
+    expect_refusal("top", text, HF_PORT_E_CONFIG, 1, "foo: unknown top-level key");
     expect_refusal("not_apply",
                    edit(kBase, "type = \"tunnel\"\n", "type = \"tunnel\"\nangle_min_deg = 0.0\n"),
-                   HF_E_CONFIG, 25, "thruster[0].angle_min_deg: does not apply");
+                   HF_PORT_E_CONFIG, 25, "thruster[0].angle_min_deg: does not apply");
     (void)snprintf(text, sizeof text, "%s[vessel.extra]\nx = 1\n", kBase);
-    expect_refusal("subtable", text, HF_E_CONFIG, 47, "vessel.extra: unknown table");
+    expect_refusal("subtable", text, HF_PORT_E_CONFIG, 47, "vessel.extra: unknown table");
 }
 
 static void test_vessel_load__wrong_types_and_shapes_are_refused(void **state)
 {
     (void)state;
-    expect_refusal("str", edit(kBase, "length_m = 10.0", "length_m = \"10\""), HF_E_CONFIG, 3,
+    expect_refusal("str", edit(kBase, "length_m = 10.0", "length_m = \"10\""), HF_PORT_E_TYPE, 3,
                    "vessel.length_m: must be a number, not a string");
-    expect_refusal("len", edit(kBase, "[0.0, 0.0]", "[0.0]"), HF_E_CONFIG, 5,
+    expect_refusal("len", edit(kBase, "[0.0, 0.0]", "[0.0]"), HF_PORT_E_TYPE, 5,
                    "vessel.control_point_m: must have 2 elements (got 1)");
-    expect_refusal("int", edit(kBase, "id = 1\n", "id = 1.0\n"), HF_E_CONFIG, 22,
+    expect_refusal("int", edit(kBase, "id = 1\n", "id = 1.0\n"), HF_PORT_E_TYPE, 22,
                    "thruster[0].id: must be an integer, not a float");
-    expect_refusal("neg_id", edit(kBase, "id = 1\n", "id = -1\n"), HF_E_RANGE, 22,
+    expect_refusal("neg_id", edit(kBase, "id = 1\n", "id = -1\n"), HF_PORT_E_RANGE, 22,
                    "thruster[0].id: must be in 0..");
     expect_refusal("longname", edit(kBase, "\"bow tunnel\"", "\"a thruster name far too long\""),
-                   HF_E_RANGE, 23, "thruster[0].name: must have 1..23 characters");
-    expect_refusal("arr", edit(kBase, "kd = [2.0, 2.0, 2.0]", "kd = 2.0"), HF_E_CONFIG, 10,
+                   HF_PORT_E_RANGE, 23, "thruster[0].name: must have 1..23 characters");
+    expect_refusal("arr", edit(kBase, "kd = [2.0, 2.0, 2.0]", "kd = 2.0"), HF_PORT_E_TYPE, 10,
                    "control.kd: must be an array of 3 numbers, not a float");
 }
 
@@ -423,7 +418,7 @@ static void test_vessel_load__optional_noise_levels_and_bias_feedforward(void **
     char path[512];
     write_file("noise_absent", kBase, path, sizeof path);
     memset(&g_v, 0x5a, sizeof g_v);
-    assert_int_equal(hf_vessel_load(path, &g_v, NULL, g_err, sizeof g_err), HF_OK);
+    assert_int_equal(hf_vessel_load(path, &g_v, g_err, sizeof g_err), HF_PORT_OK);
     for (int j = 0; j < 3; ++j) {
         assert_true(g_v.meas_std[j] == HF_R(0.0));
         assert_true(g_v.wave_std[j] == HF_R(0.0));
@@ -435,7 +430,7 @@ static void test_vessel_load__optional_noise_levels_and_bias_feedforward(void **
                             "wave_std = [1.5, 2.5, 3.0]\n");
     text = edit(text, "ti_s = 10.0\n", "ti_s = 10.0\nbias_feedforward = true\n");
     write_file("noise_set", text, path, sizeof path);
-    assert_int_equal(hf_vessel_load(path, &g_v, NULL, g_err, sizeof g_err), HF_OK);
+    assert_int_equal(hf_vessel_load(path, &g_v, g_err, sizeof g_err), HF_PORT_OK);
     assert_near_rel((double)g_v.meas_std[0], 0.2);
     assert_near_rel((double)g_v.meas_std[1], 0.4);
     assert_near_rel((double)g_v.meas_std[2], 0.25 * PI / 180.0);
@@ -447,30 +442,30 @@ static void test_vessel_load__optional_noise_levels_and_bias_feedforward(void **
     expect_refusal(
         "meas_zero",
         edit(kBase, "wave_damping = 0.1\n", "wave_damping = 0.1\nmeas_std = [0.2, 0.0, 1.0]\n"),
-        HF_E_RANGE, 21, "estimator.meas_std: element 1 must be > 0 (got 0)");
+        HF_PORT_E_RANGE, 21, "estimator.meas_std: element 1 must be > 0 (got 0)");
     expect_refusal(
         "wave_neg",
         edit(kBase, "wave_damping = 0.1\n", "wave_damping = 0.1\nwave_std = [0.2, 0.3, -1.0]\n"),
-        HF_E_RANGE, 21, "estimator.wave_std: element 2 must be > 0 (got -1)");
+        HF_PORT_E_RANGE, 21, "estimator.wave_std: element 2 must be > 0 (got -1)");
     expect_refusal(
         "meas_nan",
         edit(kBase, "wave_damping = 0.1\n", "wave_damping = 0.1\nmeas_std = [nan, 0.3, 1.0]\n"),
-        HF_E_RANGE, 21, "estimator.meas_std: element 0 must be finite (got nan)");
+        HF_PORT_E_RANGE, 21, "estimator.meas_std: element 0 must be finite (got nan)");
     expect_refusal(
         "wave_len",
         edit(kBase, "wave_damping = 0.1\n", "wave_damping = 0.1\nwave_std = [0.2, 0.3]\n"),
-        HF_E_CONFIG, 21, "estimator.wave_std: must have 3 elements (got 2)");
+        HF_PORT_E_TYPE, 21, "estimator.wave_std: must have 3 elements (got 2)");
     expect_refusal("bff_type", edit(kBase, "ti_s = 10.0\n", "ti_s = 10.0\nbias_feedforward = 1\n"),
-                   HF_E_CONFIG, 13,
+                   HF_PORT_E_TYPE, 13,
                    "control.bias_feedforward: must be true or false, not a integer");
 }
 
 static void test_vessel_load__syntax_errors_carry_file_and_line(void **state)
 {
     (void)state;
-    expect_refusal("syntax", edit(kBase, "length_m = 10.0", "length_m = 10.0.0"), HF_E_CONFIG, 3,
-                   "'10.0.0' is not a valid number");
-    expect_refusal("syntax2", edit(kBase, "[guidance]", "[guidance"), HF_E_CONFIG, 13,
+    expect_refusal("syntax", edit(kBase, "length_m = 10.0", "length_m = 10.0.0"), HF_PORT_E_SYNTAX,
+                   3, "'10.0.0' is not a valid number");
+    expect_refusal("syntax2", edit(kBase, "[guidance]", "[guidance"), HF_PORT_E_SYNTAX, 13,
                    "expected ']' to close the table header");
 }
 
@@ -479,20 +474,20 @@ static void test_vessel_load__depth_loop_needs_gains_and_a_vertical_thruster(voi
     (void)state;
     char text[8192];
     (void)snprintf(text, sizeof text, "%s[depth]\nenabled = true\n", kBase);
-    expect_refusal("depth_missing", text, HF_E_CONFIG, 47, "depth.kp_N_m: missing");
+    expect_refusal("depth_missing", text, HF_PORT_E_MISSING, 47, "depth.kp_N_m: missing");
     (void)snprintf(text, sizeof text,
                    "%s[depth]\nenabled = true\nkp_N_m = 1.0\nkd_N_s_m = 1.0\nki_N_m_s = 0.0\n"
                    "mass_kg = 1.0\ndamp_N_s_m = 1.0\nmax_speed_m_s = 0.1\n",
                    kBase);
-    expect_refusal("depth_vert", text, HF_E_CONFIG, 48,
+    expect_refusal("depth_vert", text, HF_PORT_E_CONFIG, 48,
                    "depth.enabled: true needs at least one thruster of type \"vertical\"");
     (void)snprintf(text, sizeof text, "%s[depth]\nenabled = 1\n", kBase);
-    expect_refusal("depth_type", text, HF_E_CONFIG, 48, "depth.enabled: must be true or false");
+    expect_refusal("depth_type", text, HF_PORT_E_TYPE, 48, "depth.enabled: must be true or false");
     /* Disabled: gains may be absent. */
     char path[512];
     (void)snprintf(text, sizeof text, "%s[depth]\nenabled = false\n", kBase);
     write_file("depth_off", text, path, sizeof path);
-    assert_int_equal(hf_vessel_load(path, &g_v, NULL, g_err, sizeof g_err), HF_OK);
+    assert_int_equal(hf_vessel_load(path, &g_v, g_err, sizeof g_err), HF_PORT_OK);
     assert_false(g_v.depth.enabled);
 }
 
@@ -505,28 +500,50 @@ static void test_vessel_load__plant_tables_are_skipped(void **state)
                    "hs = 1.0\n[[plant.wave]]\nhs = nan\n",
                    kBase);
     write_file("plant", text, path, sizeof path);
-    const hf_status_t st = hf_vessel_load(path, &g_v, NULL, g_err, sizeof g_err);
-    if (st != HF_OK) {
+    const hf_port_status_t st = hf_vessel_load(path, &g_v, g_err, sizeof g_err);
+    if (st != HF_PORT_OK) {
         print_error("%s\n", g_err);
     }
-    assert_int_equal(st, HF_OK);
+    assert_int_equal(st, HF_PORT_OK);
     assert_int_equal(g_v.n_thrusters, 2);
+}
+
+/// The plant-only keys of the controller's tables are accepted by name and not read (the plant
+/// checks them); the rest of those tables stays strict: a misspelt plant key is still refused.
+static void test_vessel_load__plant_only_keys_are_accepted_but_not_read(void **state)
+{
+    (void)state;
+    char path[512];
+    const char *t =
+        edit(kBase, "length_m = 10.0\n",
+             "length_m = 10.0\nbeam_m = 4.0\ndraft_m = \"deep\"\ndisplacement_m3 = nan\n"
+             "block_coeff = 7.0\n");
+    write_file("plant_keys", t, path, sizeof path);
+    static hf_vessel_t with, without;
+    assert_int_equal(hf_vessel_load(path, &with, g_err, sizeof g_err), HF_PORT_OK);
+    write_file("plant_keys_base", kBase, path, sizeof path);
+    assert_int_equal(hf_vessel_load(path, &without, g_err, sizeof g_err), HF_PORT_OK);
+    assert_memory_equal(&with, &without, sizeof with);
+
+    expect_refusal("plant_key_typo",
+                   edit(kBase, "length_m = 10.0\n", "length_m = 10.0\nbeam = 4.0\n"),
+                   HF_PORT_E_CONFIG, 4, "vessel.beam: unknown key");
 }
 
 static void test_vessel_load__table_kinds_must_match(void **state)
 {
     (void)state;
-    expect_refusal("aot_vessel", edit(kBase, "[vessel]\n", "[[vessel]]\n"), HF_E_CONFIG, 1,
+    expect_refusal("aot_vessel", edit(kBase, "[vessel]\n", "[[vessel]]\n"), HF_PORT_E_CONFIG, 1,
                    "vessel: must be a [table], not an [[array of tables]]");
     const char *t = edit(kBase, "[[thruster]]\nid = 1\n", "[thruster]\nid = 1\n");
     t = edit(t, "[[thruster]]\nid = 2\n", "[thruster2]\nid = 2\n");
-    expect_refusal("plain_thruster", t, HF_E_CONFIG, 21,
+    expect_refusal("plain_thruster", t, HF_PORT_E_CONFIG, 21,
                    "thruster: must be an [[array of tables]]");
     char text[sizeof kBase];
     const size_t head = (size_t)(strstr(kBase, "[[thruster]]") - kBase);
     memcpy(text, kBase, head);
     text[head] = '\0';
-    expect_refusal("no_thrusters", text, HF_E_CONFIG, 0, "thruster: no [[thruster]] entries");
+    expect_refusal("no_thrusters", text, HF_PORT_E_MISSING, 0, "thruster: no [[thruster]] entries");
 }
 
 static void test_vessel_load__from_parsed_document_equals_load(void **state)
@@ -537,10 +554,10 @@ static void test_vessel_load__from_parsed_document_equals_load(void **state)
     memset(&a, 0, sizeof a);
     memset(&b, 0, sizeof b);
     assert_int_equal(hf_toml_load(&doc, VESSELS "shuttle_tanker.toml", g_err, sizeof g_err),
-                     HF_TOML_OK);
-    assert_int_equal(hf_vessel_from_toml(&doc, &a, NULL, g_err, sizeof g_err), HF_OK);
-    assert_int_equal(hf_vessel_load(VESSELS "shuttle_tanker.toml", &b, NULL, g_err, sizeof g_err),
-                     HF_OK);
+                     HF_PORT_OK);
+    assert_int_equal(hf_vessel_from_toml(&doc, &a, g_err, sizeof g_err), HF_PORT_OK);
+    assert_int_equal(hf_vessel_load(VESSELS "shuttle_tanker.toml", &b, g_err, sizeof g_err),
+                     HF_PORT_OK);
     assert_memory_equal(&a, &b, sizeof a);
     /* The allocation-method names round-trip. */
     assert_string_equal(hf_alloc_method_str(HF_ALLOC_WALSH), "walsh");
@@ -548,18 +565,31 @@ static void test_vessel_load__from_parsed_document_equals_load(void **state)
     assert_string_equal(hf_alloc_method_str(HF_ALLOC_AUTO), "auto");
 }
 
-static void test_vessel_load__unreadable_file_and_null_arguments(void **state)
+/// A file that cannot be read is an I/O error with the path and the reason, never HF_PORT_E_ARG
+/// (which is kept for NULL arguments); the parser's own status comes through unchanged.
+static void test_vessel_load__unreadable_file_is_an_io_error_not_an_argument_error(void **state)
 {
     (void)state;
-    assert_int_equal(hf_vessel_load("/nonexistent/v.toml", &g_v, NULL, g_err, sizeof g_err),
-                     HF_E_ARG);
+    assert_int_equal(hf_vessel_load("/nonexistent/v.toml", &g_v, g_err, sizeof g_err),
+                     HF_PORT_E_IO);
     assert_non_null(strstr(g_err, "/nonexistent/v.toml: cannot open"));
-    assert_int_equal(hf_vessel_load(NULL, &g_v, NULL, g_err, sizeof g_err), HF_E_ARG);
-    assert_int_equal(hf_vessel_load(VESSELS "rov_ukwial.toml", NULL, NULL, g_err, sizeof g_err),
-                     HF_E_ARG);
-    assert_int_equal(hf_vessel_from_toml(NULL, &g_v, NULL, g_err, sizeof g_err), HF_E_ARG);
+    /* A directory opens but cannot be read. */
+    assert_int_equal(hf_vessel_load(g_dir, &g_v, g_err, sizeof g_err), HF_PORT_E_IO);
+    assert_non_null(strstr(g_err, "read error"));
     /* NULL error buffer is allowed */
-    assert_int_equal(hf_vessel_load("/nonexistent/v.toml", &g_v, NULL, NULL, 0), HF_E_ARG);
+    assert_int_equal(hf_vessel_load("/nonexistent/v.toml", &g_v, NULL, 0), HF_PORT_E_IO);
+
+    assert_int_equal(hf_vessel_load(NULL, &g_v, g_err, sizeof g_err), HF_PORT_E_ARG);
+    assert_non_null(strstr(g_err, "NULL argument"));
+    assert_int_equal(hf_vessel_load(VESSELS "rov_ukwial.toml", NULL, g_err, sizeof g_err),
+                     HF_PORT_E_ARG);
+    assert_int_equal(hf_vessel_from_toml(NULL, &g_v, g_err, sizeof g_err), HF_PORT_E_ARG);
+    static hf_toml_doc_t doc;
+    assert_int_equal(hf_toml_parse(&doc, "", 0, "empty.toml", g_err, sizeof g_err), HF_PORT_OK);
+    assert_int_equal(hf_vessel_from_toml(&doc, NULL, g_err, sizeof g_err), HF_PORT_E_ARG);
+    /* An empty document is not an argument error either: the first missing table is named. */
+    assert_int_equal(hf_vessel_from_toml(&doc, &g_v, g_err, sizeof g_err), HF_PORT_E_MISSING);
+    assert_string_equal(g_err, "empty.toml: vessel: missing table [vessel]");
 }
 
 int main(void)
@@ -583,9 +613,10 @@ int main(void)
         cmocka_unit_test(test_vessel_load__syntax_errors_carry_file_and_line),
         cmocka_unit_test(test_vessel_load__depth_loop_needs_gains_and_a_vertical_thruster),
         cmocka_unit_test(test_vessel_load__plant_tables_are_skipped),
+        cmocka_unit_test(test_vessel_load__plant_only_keys_are_accepted_but_not_read),
         cmocka_unit_test(test_vessel_load__table_kinds_must_match),
         cmocka_unit_test(test_vessel_load__from_parsed_document_equals_load),
-        cmocka_unit_test(test_vessel_load__unreadable_file_and_null_arguments),
+        cmocka_unit_test(test_vessel_load__unreadable_file_is_an_io_error_not_an_argument_error),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
