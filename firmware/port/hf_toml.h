@@ -61,8 +61,9 @@ enum {
 /// no such table or key); HF_PORT_E_TYPE (lookup: the value has another type); HF_PORT_E_ARG (a
 /// NULL pointer or an invalid table index).
 ///
-/// Deprecated names of the former TOML-only codes, kept while plant_sim still uses them; use the
-/// HF_PORT_ names. (Their values changed with the merge: compare by name, never by number.)
+/// Deprecated names of the former TOML-only codes, kept while tests/cli/hf_toml_dump.c still uses
+/// them; new code uses the HF_PORT_ names. (Their values changed with the merge: compare by name,
+/// never by number.)
 typedef hf_port_status_t hf_toml_status_t;
 #define HF_TOML_OK         HF_PORT_OK
 #define HF_TOML_E_SYNTAX   HF_PORT_E_SYNTAX
