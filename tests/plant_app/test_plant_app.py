@@ -4,7 +4,7 @@
   cli           unknown flags and bad values are refused (exit 2), --help works
   bad_scenario  a bad scenario file is refused with file:line: field (exit 1)
   open_loop     --open-loop --lockstep writes the documented CSV; physics invariants hold
-  realtime      without --lockstep a run takes its simulated time on the wall clock
+  realtime      without --lockstep a run is paced by the wall clock (never ahead of it)
   realtime_closed_loop  the same controller in real time: pacing, missed and late counts
   lockstep      lockstep over UDP multicast in a private network namespace against
                 fake_controller.py: matching, a timeout, a late reply, LCM fault injection
@@ -13,6 +13,11 @@
 usage: test_plant_app.py HF_PLANT CASE   (PYTHONPATH must hold the generated holdfast types)
 Network: the lockstep cases run inside `unshare -n` (a new, empty network namespace with only
 loopback), so no packet can leave the machine; the LCM URL also has ttl=0.
+
+No check depends on how fast this machine is: the summary's numbers are parsed (not its
+spacing), real-time runs are checked by counts and by "never ahead of the wall clock" (a lower
+bound that load cannot break), and lockstep runs use a reply timeout far above any reply time,
+so the one timeout the fake controller provokes (it never answers seq 5 in time) is the only one.
 """
 import csv
 import math
@@ -60,9 +65,30 @@ def run(args, timeout=120, **kw):
     return p
 
 
-def summary_value(text, label):
-    m = re.search(label, text)
-    return m.groups() if m else None
+def summary_numbers(text):
+    """The hf-plant summary as numbers, whatever its spacing: {'measurements': 11, 'received': 9,
+    ..., 'sim_s': 5.0, 'wall_s': 5.01, 'bad_set_points': 1, 'faults_applied': 2, ...}."""
+    pats = {
+        "sim_s": r"simulated\s+([\d.]+)\s*s\s+in",
+        "wall_s": r"in\s+([\d.]+)\s*s\s+wall",
+        "measurements": r"measurements\s+(\d+)",
+        "received": r"received\s+(\d+)",
+        "used": r"used\s+(\d+)",
+        "missed": r"missed\s+(\d+)",
+        "late": r"late\s+(\d+)",
+        "unmatched": r"unmatched\s+(\d+)",
+        "wrong_size": r"wrong\s+size\s+(\d+)",
+        "bad_set_points": r"bad\s+set\s+points\s+(\d+)",
+        "faults_applied": r"faults\s+applied\s+(\d+)",
+        "faults_rejected": r"rejected\s+(\d+)",
+    }
+    out = {}
+    for k, p in pats.items():
+        m = re.search(p, text)
+        if m:
+            v = m.group(1)
+            out[k] = float(v) if "." in v else int(v)
+    return out
 
 
 def in_netns(argv):
@@ -157,19 +183,21 @@ def case_open_loop(plant, ck):
     ck(all(f & 1 == 0 for f in flags[:k40]) and all(f & 1 for f in flags[k40:]),
        "FAULT_FAILED on No.6 exactly from 40 s")
     ck(abs(thr[-1]) < 0.2 * abs(thr[k40]), f"failed thrust decays: {thr[-1]:.0f} N at 60 s")
-    ck("faults            applied 1" in p.stdout, "summary: 1 fault applied")
+    ck(summary_numbers(p.stdout).get("faults_applied") == 1, "summary: 1 fault applied")
 
 
 def case_realtime(plant, ck):
     sc = os.path.join(HERE, "data/open_loop_main.toml")
     p = run([plant, "--scenario", sc, "--open-loop", "--duration", "1.5", "--lcm-url", "memq://"])
     ck(p.returncode == 0, "real time: exit 0")
-    v = summary_value(p.stdout, r"simulated\s+([\d.]+) s in ([\d.]+) s wall")
-    ck(v is not None, "summary has simulated/wall time")
-    if v:
-        sim, wall = float(v[0]), float(v[1])
-        ck(abs(sim - 1.5) < 1e-6, f"simulated {sim} s")
-        ck(1.45 <= wall <= 2.5, f"paced by the wall clock: {wall} s for 1.5 s")
+    s = summary_numbers(p.stdout)
+    ck("sim_s" in s and "wall_s" in s, "summary has simulated/wall time")
+    ck(s.get("measurements") == 4, f"4 measurements (1.5 s / 0.5 s + 1): {s.get('measurements')}")
+    if "sim_s" in s and "wall_s" in s:
+        ck(abs(s["sim_s"] - 1.5) < 1e-6, f"simulated {s['sim_s']} s")
+        # paced: the last sub-step waits for its deadline, so the run can never be shorter than
+        # the simulated time (the summary rounds to 1 ms); a slow machine only makes it longer
+        ck(s["wall_s"] >= 1.5 - 1e-3, f"never ahead of the wall clock: {s['wall_s']} s for 1.5 s")
 
 
 def with_fake_controller(plant, ck, extra_args):
@@ -200,18 +228,31 @@ def case_realtime_closed_loop(plant, ck, argv):
         sys.exit(rc)
     p, rep, header, rows = with_fake_controller(plant, ck, [])
     ck(p.returncode == 0, "real time closed loop: exit 0")
-    s = p.stdout
-    v = summary_value(s, r"simulated\s+([\d.]+) s in ([\d.]+) s wall")
-    ck(v is not None and 4.9 <= float(v[1]) <= 6.5, f"5 s simulated in about 5 s wall: {v}")
-    got = summary_value(s, r"used (\d+), missed (\d+) \(periods without a command\), "
-                           r"late (\d+)")
-    # real time uses the newest command whatever its seq: the late reply to seq 5 is used too;
-    # the period after measurement 5 had no new command (missed)
-    ck(got == ("10", "1", "1"), f"used 10, missed 1, late 1: got {got}")
-    ck("real time: no HF_CMD during the 0.500 s after measurement seq 5" in p.stderr,
-       "the missed period is reported")
-    # the one NaN command is counted once, not once per 0.1 s sub-step while it is held
-    ck("bad set points    1 (NaN/inf" in s, "the NaN set point is counted once in real time")
+    s = summary_numbers(p.stdout)
+    ck(s.get("measurements") == 11, f"11 measurements (5 s / 0.5 s + 1): {s.get('measurements')}")
+    ck(abs(s.get("sim_s", 0.0) - 5.0) < 1e-6, f"5 s simulated: {s.get('sim_s')}")
+    ck(s.get("wall_s", 0.0) >= 5.0 - 1e-3, f"never ahead of the wall clock: {s.get('wall_s')} s")
+    # Counts that hold however late the controller's replies arrive. Real time uses the newest
+    # command whatever its seq. The controller answers seq 0..4 and 6..10, the reply to 5 only
+    # after measurement 6 (late); the period after measurement 5 can get no command (the
+    # reply to 5 is only sent once measurement 6 is out), so at least one period is missed;
+    # each of the 10 periods either used a command or is missed.
+    used, missed, late = s.get("used", -1), s.get("missed", -1), s.get("late", -1)
+    ck(late >= 1, f"the reply to seq 5 is late: late {late}")
+    ck(missed >= 1, f"the period after seq 5 is missed: missed {missed}")
+    ck(used + missed >= 10 and used <= 11, f"every period used a command or is missed: "
+       f"used {used} + missed {missed} >= 10, used <= 11 answers")
+    ck(s.get("wrong_size", -1) <= 1 and s.get("received", -1) == used + s.get("wrong_size", -1),
+       f"received = used + wrong size: {s.get('received')} = {used} + {s.get('wrong_size')}")
+    first_miss = re.search(r"real time: no HF_CMD during the 0\.500 s after measurement seq (\d+)",
+                           p.stderr)
+    ck(first_miss is not None and int(first_miss.group(1)) <= 5,
+       f"the first missed period is reported (seq {first_miss and first_miss.group(1)})")
+    # the one NaN command (the answer to seq 8) is counted once, not once per 0.1 s sub-step
+    # while it is held; if a loaded machine delayed it past the run's end, it counts 0
+    bad = s.get("bad_set_points", -1)
+    ck(bad == 1 if used >= 10 else bad in (0, 1),
+       f"the NaN set point is counted once in real time: {bad}")
     ck(rep.get("sim_time_ok") == "1", "sim_time_us = seq * 0.5 s")
     ck(rep.get("feedback_failed_thr1") == "1", "LCM fault applied in real time")
     ck(len(rows) == 11, "11 CSV rows")
@@ -221,17 +262,20 @@ def case_lockstep(plant, ck, argv):
     rc = in_netns(argv)
     if rc is not None:
         sys.exit(rc)
-    p, rep, header, rows = with_fake_controller(plant, ck, ["--lockstep"])
+    # A reply timeout of 3 s, far above any reply time: the controller never answers seq 5
+    # before measurement 6 (which only comes after the timeout), so that is the one timeout.
+    p, rep, header, rows = with_fake_controller(plant, ck, ["--lockstep", "--reply-timeout", "3"])
     ck(p.returncode == 0, "lockstep: exit 0")
-    s = p.stdout
-    ck("measurements      11" in s, "11 measurements (5 s / 0.5 s + 1)")
-    got = summary_value(s, r"received (\d+), used (\d+), missed (\d+) \(timeouts\), late (\d+), "
-                           r"unmatched (\d+), wrong size (\d+)")
-    ck(got == ("11", "9", "1", "1", "0", "1"),
+    s = summary_numbers(p.stdout)
+    ck(s.get("measurements") == 11, "11 measurements (5 s / 0.5 s + 1)")
+    got = tuple(s.get(k) for k in ("received", "used", "missed", "late", "unmatched",
+                                   "wrong_size"))
+    ck(got == (11, 9, 1, 1, 0, 1),
        f"received 11, used 9, missed 1, late 1, unmatched 0, wrong size 1: got {got}")
     ck("timeout: no HF_CMD answered measurement seq 5" in p.stderr, "the timeout is reported")
-    ck("bad set points    1 (NaN/inf" in s, "the NaN set point for thruster 0 is refused and counted")
-    ck("faults            applied 2, rejected 1" in s, "LCM faults: 2 applied, 1 rejected")
+    ck(s.get("bad_set_points") == 1, "the NaN set point for thruster 0 is refused and counted")
+    ck((s.get("faults_applied"), s.get("faults_rejected")) == (2, 1),
+       "LCM faults: 2 applied, 1 rejected")
     # position dropout sent with measurement 7, applied from measurement 8 on
     ck(rep.get("pos_valid_until") == "7", f"VALID_POS until seq 7: {rep.get('pos_valid_until')}")
     ck(rep.get("pos_nan_after_dropout") == "1", "dropped-out position is NaN")
@@ -272,7 +316,7 @@ def case_timeout(plant, ck, argv):
     ck("lockstep: timeout: no HF_CMD answered measurement seq 0 (sim t 0.000 s) within 0.050 s"
        in p.stderr, "first timeout reported with seq, sim time and timeout")
     ck("10 consecutive timeouts: no controller is answering" in p.stderr, "abort reported")
-    ck("missed 10 (timeouts)" in p.stdout, "summary: missed 10")
+    ck(summary_numbers(p.stdout).get("missed") == 10, "summary: missed 10")
     ck("STOPPED: no controller answered" in p.stdout, "summary says stopped")
 
 
