@@ -59,8 +59,8 @@ if(NOT HF_CORE_ONLY)
   add_subdirectory(firmware/port)
   add_subdirectory(firmware/app)
   # Deployment to the vehicle computer (docs/vehicle-computer.md): `cmake --install <build>
-  # --prefix <stage>` writes bin/ (the firmware programs), lib/liblcm.so.1 (the target's LCM, from
-  # the wheel) and share/holdfast/vessels/ (the vessel files). The installed hf-controller finds
+  # --prefix <stage>` writes bin/ (the firmware programs and lcm-logger), lib/liblcm.so.1 (the
+  # target's LCM, from the wheel) and share/holdfast/vessels/ (the vessel files). The installed hf-controller finds
   # liblcm through RUNPATH $ORIGIN/../lib. It is installed as a file and its RUNPATH edited after
   # the copy: install(TARGETS) would make CMake pad the build tree's RUNPATH with an empty entry
   # (the current directory) to have room for its own edit. Deferred to the end of this directory
@@ -74,6 +74,10 @@ if(NOT HF_CORE_ONLY)
       install(CODE "file(RPATH_CHANGE FILE \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/bin/$<TARGET_FILE_NAME:hf-controller>\"
                          OLD_RPATH \"${HF_LCM_LIBDIR}\" NEW_RPATH \"$ORIGIN/../lib\")")
       install(FILES ${HF_LCM_LIBDIR}/liblcm.so.1 DESTINATION lib)
+      # The wheel's lcm-logger (liblcm linked in, needs glib only), to record traffic on board.
+      if(EXISTS ${HF_LCM_TARGET_PREFIX}/bin/lcm-logger)
+        install(PROGRAMS ${HF_LCM_TARGET_PREFIX}/bin/lcm-logger DESTINATION bin)
+      endif()
     endif()
     install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/vessels DESTINATION share/holdfast)
   endfunction()
