@@ -19,3 +19,41 @@ if(TARGET hf-plant AND HF_LCM_PYTHON_DIR)
                          ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}" TIMEOUT 600)
   endforeach()
 endif()
+
+# Closed-loop scenario tests: hf-plant + hf-controller through tools/sim, one test per scenario
+# (docs/run-summary.md; criteria in test_closed_loop.py). The tanker runs are shortened for the
+# test budget (the whole set under ~8 min on 2 cores): HF_SIM_TEST_TANKER_S simulated seconds
+# with the statistics over [warm-up, end); the full 1 h + 3 h runs are tools/sim's default
+# and tools/demo --all. The ROV runs are the scenarios' full 1500 s.
+if(TARGET hf-plant AND TARGET hf-controller AND HF_LCM_PYTHON_DIR)
+  set(HF_SIM_TEST_TANKER_S 5400 CACHE STRING "simulated seconds of each closed-loop tanker test")
+  set(HF_SIM_TEST_WARMUP_S 1800 CACHE STRING "statistics warm-up of the closed-loop tanker tests")
+  math(EXPR tanker_window "${HF_SIM_TEST_TANKER_S} - ${HF_SIM_TEST_WARMUP_S}")
+  set(sim_out ${CMAKE_CURRENT_BINARY_DIR}/out/closed_loop)
+  set(tanker_opts --duration ${HF_SIM_TEST_TANKER_S} --warmup ${HF_SIM_TEST_WARMUP_S}
+                  --window ${tanker_window} --no-report)
+  foreach(sc tanker_env1_all tanker_env2_all tanker_env3_all tanker_env1_wsf tanker_env1_no6
+             tanker_env1_no2_loss rov_track03_all rov_track03_t3 rov_track03_t3_mid)
+    if(sc MATCHES "^tanker")
+      set(opts ${tanker_opts})
+    else()
+      set(opts --no-report)
+    endif()
+    add_test(NAME test_sim__closed_loop_${sc}
+             COMMAND ${HF_PYTHON} ${here}/test_closed_loop.py run ${CMAKE_BINARY_DIR} ${sim_out}
+                     ${PROJECT_SOURCE_DIR}/config/scenarios/${sc}.toml ${opts})
+    set_tests_properties(test_sim__closed_loop_${sc} PROPERTIES
+                         ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}" TIMEOUT 900
+                         FIXTURES_SETUP sim_${sc})
+  endforeach()
+  add_test(NAME test_sim__closed_loop_worst_single_failure_radius_within_1p5x
+           COMMAND ${HF_PYTHON} ${here}/test_closed_loop.py compare radius ${sim_out}
+                   tanker_env1_all tanker_env1_wsf)
+  set_tests_properties(test_sim__closed_loop_worst_single_failure_radius_within_1p5x PROPERTIES
+                       FIXTURES_REQUIRED "sim_tanker_env1_all;sim_tanker_env1_wsf")
+  add_test(NAME test_sim__closed_loop_rov_t3_cross_track_within_1p5x
+           COMMAND ${HF_PYTHON} ${here}/test_closed_loop.py compare xte ${sim_out}
+                   rov_track03_all rov_track03_t3)
+  set_tests_properties(test_sim__closed_loop_rov_t3_cross_track_within_1p5x PROPERTIES
+                       FIXTURES_REQUIRED "sim_rov_track03_all;sim_rov_track03_t3")
+endif()
