@@ -444,6 +444,12 @@ TEST(plant_vessel, test_vessel__bad_plant_sections_are_refused_with_location)
         {"model = \"tanker3\"", "model = \"barge\"", "model"},
         {"pos_rate_hz = 1.0", "pos_rate_hz = nan", "finite"},
         {"[plant.rao]", "[plant.raos]", "plant.raos: unknown table"},
+        // a key of the other model's hull, a sub-table, a missing table, a wrong type
+        {"\nx_udot = ", "\nz_wdot = -1.0\nx_udot = ", "plant.hull.z_wdot: unknown key"},
+        {"[plant.rao]", "[plant.hull.extra]\nx = 1\n[plant.rao]",
+         "plant.hull.extra: unknown table"},
+        {"[plant.sensors]", "[plant.sensor]", "plant.sensor: unknown table"},
+        {"pos_rate_hz = 1.0", "pos_rate_hz = \"1\"", "plant.sensors.pos_rate_hz: must be a number"},
     };
     for (const Case &c : cases) {
         std::string text = base;

@@ -49,6 +49,13 @@ bool non_decimal(const toml::node &n)
                  toml::value_flags::format_as_binary)) != toml::value_flags::none;
 }
 
+/// "a string", "an integer", ... for messages.
+std::string a_type(const toml::node &n)
+{
+    const std::string t = toml_type_name(n);
+    return (t == "integer" || t == "array" ? "an " : "a ") + t;
+}
+
 struct Problem {
     uint32_t line;
     std::string text;
@@ -308,7 +315,7 @@ double TableReader::number(const char *key, const toml::node &n, const Range &r)
     } else if (const auto *f = n.as_floating_point()) {
         v = f->get();
     } else {
-        fail(key, std::string("must be a number, not a ") + toml_type_name(n));
+        fail(key, "must be a number, not " + a_type(n));
     }
     if (!std::isfinite(v)) {
         fail(key, "must be finite (got " + nonfinite_text(v) + ")");
@@ -336,7 +343,7 @@ std::vector<double> TableReader::vec(const char *key, std::size_t n_min, std::si
     const toml::node &n = need(key);
     const toml::array *a = n.as_array();
     if (a == nullptr) {
-        fail(key, std::string("must be an array of numbers, not a ") + toml_type_name(n));
+        fail(key, "must be an array of numbers, not " + a_type(n));
     }
     if (a->size() < n_min || a->size() > n_max) {
         fail(key, "has " + std::to_string(a->size()) + " elements, expected " +
@@ -357,7 +364,7 @@ std::vector<double> TableReader::vec(const char *key, std::size_t n_min, std::si
         } else if (const auto *fv = e.as_floating_point()) {
             v = fv->get();
         } else {
-            fail(key, el + " must be a number, not a " + toml_type_name(e));
+            fail(key, el + " must be a number, not " + a_type(e));
         }
         if (!std::isfinite(v)) {
             fail(key, el + " must be finite (got " + nonfinite_text(v) + ")");
@@ -381,7 +388,7 @@ std::string TableReader::str(const char *key, std::size_t max_len) const
     const toml::node &n = need(key);
     const auto *s = n.as_string();
     if (s == nullptr) {
-        fail(key, std::string("must be a string, not a ") + toml_type_name(n));
+        fail(key, "must be a string, not " + a_type(n));
     }
     const std::string v = s->get();
     if (max_len > 0 && (v.empty() || v.size() > max_len)) {
@@ -401,7 +408,7 @@ bool TableReader::flag(const char *key) const
     const toml::node &n = need(key);
     const auto *b = n.as_boolean();
     if (b == nullptr) {
-        fail(key, std::string("must be true or false, not a ") + toml_type_name(n));
+        fail(key, "must be true or false, not " + a_type(n));
     }
     return b->get();
 }
@@ -416,7 +423,7 @@ int64_t TableReader::integer(const char *key, int64_t lo, int64_t hi) const
     const toml::node &n = need(key);
     const auto *i = n.as_integer();
     if (i == nullptr) {
-        fail(key, std::string("must be an integer, not a ") + toml_type_name(n));
+        fail(key, "must be an integer, not " + a_type(n));
     }
     if (non_decimal(n)) {
         fail(key, "hexadecimal, octal and binary integers are not accepted");
