@@ -1,17 +1,15 @@
 /// @file hf_core_alloc.c
-/// `hf-core alloc`: one thrust allocation, Walsh (hf_walsh.h) or minimum-power (hf_minpower.h),
-/// mapped to per-thruster commands (hf_thrmap.h). Schema in docs/hf-core.md.
+/// `hf-core alloc`: one thrust allocation through hf_alloc.h (Walsh or minimum power, mapped to
+/// per-thruster commands). Schema in docs/hf-core.md.
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "hf_core_cmds.h"
+#include "hf_alloc.h"
 #include "hf_core_json.h"
 #include "hf_geometry.h"
-#include "hf_minpower.h"
-#include "hf_thrmap.h"
 #include "hf_vessel_load.h"
-#include "hf_walsh.h"
 
 #define RAD2DEG (180.0 / 3.14159265358979323846)
 
@@ -26,109 +24,49 @@ static const char *const k_help =
     "  (W_jj = 1/max_thrust_fwd_N^2), saturation flags and a status. Exit 0 also when the\n"
     "  demand saturates (see \"status\"); 1 for a bad file or a method the vessel cannot use.\n";
 
-/// Everything one allocation produces, in SI.
+/// Everything one allocation produces, in SI (the allocation itself through hf_alloc.h).
 typedef struct {
     const char *method;
     uint32_t m;
-    hf_real_t f[HF_MAX_GEN];
+    const hf_real_t *f;
     double tau_achieved[HF_DOF];
     double cost;
-    bool col_saturated[HF_MAX_GEN];
     const char *status;
-    const char *flag_names[16];
+    const char *flag_names[HF_ALLOC_FLAG_COUNT];
     uint32_t n_flags;
 } alloc_result_t;
 
-static void add_flag(alloc_result_t *r, const char *name)
+/// One allocation of tau over the thrusters not in failed_thr by the method (hf_alloc.h: the
+/// method choice, the status and the flag names are the facade's). Returns HF_OK or the init
+/// error (HF_E_NOT_WALSH for --method walsh on a layout without the structure, ...).
+static hf_status_t run_alloc(const hf_vessel_t *v, hf_alloc_method_t method,
+                             hf_thr_mask_t failed_thr, const hf_real_t tau[HF_DOF],
+                             alloc_result_t *r, const hf_alloc_output_t **ao, bool *walsh_refused)
 {
-    if (r->n_flags < sizeof r->flag_names / sizeof r->flag_names[0]) {
-        r->flag_names[r->n_flags++] = name;
-    }
-}
-
-/// Walsh allocation over the columns of cm (one per thruster, axial). Returns HF_OK or the
-/// init error (HF_E_NOT_WALSH, ...).
-static hf_status_t run_walsh(const hf_vessel_t *v, const hf_cfgmat_t *cm, hf_mask_t failed_thr,
-                             const hf_real_t tau[HF_DOF], alloc_result_t *r)
-{
-    static hf_walsh_t w;
-    static hf_walsh_output_t out;
-    hf_status_t st = hf_walsh_init_cfgmat(&w, cm, v, NULL);
+    static hf_alloc_t a;
+    static hf_alloc_output_t out;
+    hf_alloc_config_t cfg;
+    hf_alloc_config_default(&cfg);
+    cfg.method = method;
+    const hf_status_t st = hf_alloc_init(&a, v, &cfg);
     if (st != HF_OK) {
+        *walsh_refused = method == HF_ALLOC_WALSH && a.walsh_status != HF_OK;
         return st;
     }
-    const uint64_t cols = hf_cfgmat_columns_of(cm, failed_thr);
-    const hf_status_t fs = hf_walsh_set_failed(&w, (hf_mask_t)cols);
-    if (fs != HF_OK && fs != HF_E_UNDERACTUATED) {
-        return fs;
-    }
-    hf_walsh_step(&w, tau, &out);
-    r->method = "walsh";
-    r->m = cm->m;
-    for (uint32_t j = 0; j < cm->m; ++j) {
-        r->f[j] = out.f_N[j];
-        r->col_saturated[j] = ((out.saturated >> j) & 1U) != 0U;
-    }
-    if (out.status == HF_E_ARG) {
-        r->status = "bad_input";
-        add_flag(r, "bad_input");
-    } else if (out.status == HF_E_UNDERACTUATED || fs == HF_E_UNDERACTUATED) {
-        r->status = "underactuated";
-        add_flag(r, "underactuated");
-    } else if (out.saturated != 0U) {
-        r->status = "saturated";
-    } else {
-        r->status = "ok";
-    }
-    if (out.saturated != 0U) {
-        add_flag(r, "saturated");
-    }
-    return HF_OK;
-}
-
-/// Minimum-power allocation (hf_minpower.h). Returns HF_OK or the init error.
-static hf_status_t run_minpower(const hf_vessel_t *v, const hf_cfgmat_t *cm, hf_mask_t failed_thr,
-                                const hf_real_t tau[HF_DOF], alloc_result_t *r)
-{
-    static hf_minpower_t mp;
-    static hf_minpower_output_t out;
-    hf_status_t st = hf_minpower_init(&mp, v, NULL);
-    if (st != HF_OK) {
-        return st;
-    }
-    const hf_mask_t all =
-        v->n_thrusters >= 32U ? ~(hf_mask_t)0 : (((hf_mask_t)1U << v->n_thrusters) - 1U);
-    hf_minpower_step(&mp, tau, all & ~failed_thr, &out);
-    r->method = "minpower";
-    r->m = cm->m;
-    for (uint32_t j = 0; j < cm->m; ++j) {
-        r->f[j] = out.f[j];
-        r->col_saturated[j] = false; /* per thruster below, from the mapped command */
-    }
-    static const struct {
-        uint32_t bit;
-        const char *name;
-    } k_flags[] = {
-        {HF_MP_FLAG_SATURATED, "saturated"},         {HF_MP_FLAG_INFEASIBLE, "infeasible"},
-        {HF_MP_FLAG_RUDDER_LIMIT, "rudder_limit"},   {HF_MP_FLAG_ASTERN, "astern"},
-        {HF_MP_FLAG_UNDERACTUATED, "underactuated"}, {HF_MP_FLAG_BAD_INPUT, "bad_input"},
-        {HF_MP_FLAG_NO_THRUSTER, "no_thruster"}};
-    for (size_t k = 0; k < sizeof k_flags / sizeof k_flags[0]; ++k) {
-        if ((out.flags & k_flags[k].bit) != 0U) {
-            add_flag(r, k_flags[k].name);
+    const hf_thr_mask_t all =
+        v->n_thrusters >= 32U ? ~(hf_thr_mask_t)0 : (((hf_thr_mask_t)1U << v->n_thrusters) - 1U);
+    const hf_alloc_input_t in = {{tau[0], tau[1], tau[2]}, all & ~failed_thr, NULL};
+    hf_alloc_step(&a, &in, &out);
+    r->method = a.method == HF_ALLOC_WALSH ? "walsh" : "minpower";
+    r->m = out.m;
+    r->f = out.f;
+    r->status = hf_alloc_status_str(out.status);
+    for (uint32_t k = 0; k < HF_ALLOC_FLAG_COUNT; ++k) {
+        if (((out.flags >> k) & 1U) != 0U) {
+            r->flag_names[r->n_flags++] = hf_alloc_flag_str(k);
         }
     }
-    if ((out.flags & (HF_MP_FLAG_BAD_INPUT | HF_MP_FLAG_NO_THRUSTER)) != 0U) {
-        r->status = (out.flags & HF_MP_FLAG_BAD_INPUT) != 0U ? "bad_input" : "no_thruster";
-    } else if ((out.flags & HF_MP_FLAG_UNDERACTUATED) != 0U) {
-        r->status = "underactuated";
-    } else if ((out.flags & HF_MP_FLAG_INFEASIBLE) != 0U) {
-        r->status = "infeasible";
-    } else if ((out.flags & HF_MP_FLAG_SATURATED) != 0U) {
-        r->status = "saturated";
-    } else {
-        r->status = "ok";
-    }
+    *ao = &out;
     return HF_OK;
 }
 
@@ -168,7 +106,7 @@ static bool at_limit(const hf_thruster_cfg_t *th, const hf_thr_cmd_t *c)
 }
 
 static void print_json(const char *path, const hf_vessel_t *v, const hf_cfgmat_t *cm,
-                       const double tau_d[HF_DOF], hf_mask_t failed_thr, const int32_t *groups,
+                       const double tau_d[HF_DOF], hf_thr_mask_t failed_thr, const int32_t *groups,
                        uint32_t n_groups, const alloc_result_t *r, const hf_thrmap_output_t *tm)
 {
     hf_json_t j;
@@ -237,10 +175,7 @@ static void print_json(const char *path, const hf_vessel_t *v, const hf_cfgmat_t
     for (uint32_t i = 0; i < v->n_thrusters; ++i) {
         const hf_thruster_cfg_t *th = &v->thr[i];
         const hf_thr_cmd_t *c = &tm->cmd[i];
-        bool sat = at_limit(th, c);
-        for (uint32_t k = 0; k < cm->thr_ncol[i]; ++k) {
-            sat = sat || r->col_saturated[cm->thr_col[i] + k];
-        }
+        const bool sat = at_limit(th, c);
         hf_json_begin_object(&j);
         hf_json_key(&j, "id");
         hf_json_int(&j, th->id);
@@ -273,7 +208,7 @@ static void print_json(const char *path, const hf_vessel_t *v, const hf_cfgmat_t
     (void)hf_json_finish(&j);
 }
 
-static void print_text(const hf_vessel_t *v, const double tau_d[HF_DOF], hf_mask_t failed_thr,
+static void print_text(const hf_vessel_t *v, const double tau_d[HF_DOF], hf_thr_mask_t failed_thr,
                        const alloc_result_t *r, const hf_thrmap_output_t *tm)
 {
     (void)printf("%s on %s: status %s, cost %.6g\n", r->method, v->name, r->status, r->cost);
@@ -383,17 +318,17 @@ int hf_core_cmd_alloc(int argc, char **argv)
     if (rc != HF_CORE_EXIT_OK) {
         return rc;
     }
-    hf_mask_t failed = 0;
+    hf_thr_mask_t failed = 0;
     for (uint32_t k = 0; k < n_ids; ++k) {
         const int32_t idx = hf_vessel_find_id(&v, ids[k]);
         if (idx < 0) {
             return hf_core_usage_error(cmd, "--failed: no thruster with id %d in %s", (int)ids[k],
                                        path);
         }
-        failed |= (hf_mask_t)1U << (uint32_t)idx;
+        failed |= (hf_thr_mask_t)1U << (uint32_t)idx;
     }
     for (uint32_t k = 0; k < n_groups; ++k) {
-        const hf_mask_t gm = hf_vessel_group_mask(&v, groups[k]);
+        const hf_thr_mask_t gm = hf_vessel_group_mask(&v, groups[k]);
         if (gm == 0U) {
             return hf_core_usage_error(cmd, "--failed-group: no thruster in power group %d in %s",
                                        (int)groups[k], path);
@@ -410,45 +345,22 @@ int hf_core_cmd_alloc(int argc, char **argv)
     const hf_real_t tau[HF_DOF] = {(hf_real_t)tau_d[0], (hf_real_t)tau_d[1], (hf_real_t)tau_d[2]};
     static alloc_result_t res;
     memset(&res, 0, sizeof res);
-    const int method = want >= 0 ? want : (int)v.alloc_method;
-    if (method == HF_ALLOC_WALSH) {
-        st = run_walsh(&v, &cm, failed, tau, &res);
-        if (st != HF_OK) {
-            (void)fprintf(stderr, "hf-core %s: %s: Walsh allocation refused this vessel: %s\n", cmd,
-                          path, hf_status_str(st));
-            return HF_CORE_EXIT_BAD_FILE;
-        }
-    } else if (method == HF_ALLOC_MINPOWER) {
-        st = run_minpower(&v, &cm, failed, tau, &res);
-    } else {
-        /* auto: Walsh when T has the structure, minimum-power otherwise. */
-        st = run_walsh(&v, &cm, failed, tau, &res);
-        if (st != HF_OK) {
-            memset(&res, 0, sizeof res);
-            st = run_minpower(&v, &cm, failed, tau, &res);
-        }
-    }
+    const hf_alloc_method_t method = want >= 0 ? (hf_alloc_method_t)want : v.alloc_method;
+    const hf_alloc_output_t *ao = NULL;
+    bool walsh_refused = false;
+    st = run_alloc(&v, method, failed, tau, &res, &ao, &walsh_refused);
     if (st != HF_OK) {
-        (void)fprintf(stderr, "hf-core %s: %s: minimum-power allocation refused this vessel: %s\n",
-                      cmd, path, hf_status_str(st));
+        (void)fprintf(stderr, "hf-core %s: %s: %s refused this vessel: %s\n", cmd, path,
+                      walsh_refused ? "Walsh allocation" : "allocation", hf_status_str(st));
         return HF_CORE_EXIT_BAD_FILE;
     }
     finish_result(&v, &cm, &res);
-
-    static hf_thrmap_t tmap;
-    static hf_thrmap_output_t tmo;
-    st = hf_thrmap_init(&tmap, &v);
-    if (st != HF_OK) {
-        (void)fprintf(stderr, "hf-core %s: %s: thruster mapping refused this vessel: %s\n", cmd,
-                      path, hf_status_str(st));
-        return HF_CORE_EXIT_BAD_FILE;
-    }
-    hf_thrmap_step(&tmap, res.f, NULL, &tmo);
+    const hf_thrmap_output_t *tmo = &ao->thr;
 
     if (json) {
-        print_json(path, &v, &cm, tau_d, failed, groups, n_groups, &res, &tmo);
+        print_json(path, &v, &cm, tau_d, failed, groups, n_groups, &res, tmo);
     } else {
-        print_text(&v, tau_d, failed, &res, &tmo);
+        print_text(&v, tau_d, failed, &res, tmo);
     }
     if (fflush(stdout) != 0) {
         (void)fprintf(stderr, "hf-core %s: write error on stdout\n", cmd);

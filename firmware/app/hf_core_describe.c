@@ -4,12 +4,12 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "hf_alloc.h"
 #include "hf_core_cmds.h"
 #include "hf_core_json.h"
 #include "hf_ekf.h"
 #include "hf_geometry.h"
 #include "hf_vessel_load.h"
-#include "hf_walsh.h"
 
 #define RAD2DEG (180.0 / 3.14159265358979323846)
 
@@ -108,6 +108,16 @@ static void json_describe(const char *path, const hf_vessel_t *v, const hf_cfgma
     hf_json_str(&j, v->name);
     hf_json_key(&j, "allocation");
     hf_json_str(&j, hf_alloc_method_str(v->alloc_method));
+    /* The method hf_alloc_init chooses for the file's setting (auto resolved). */
+    static hf_alloc_t in_use;
+    hf_alloc_config_t acfg;
+    hf_alloc_config_default(&acfg);
+    acfg.method = v->alloc_method;
+    const hf_status_t ust = hf_alloc_init(&in_use, v, &acfg);
+    hf_json_key(&j, "allocation_in_use");
+    hf_json_str(&j, ust != HF_OK                      ? hf_status_str(ust)
+                    : in_use.method == HF_ALLOC_WALSH ? "walsh"
+                                                      : "minpower");
     hf_json_key(&j, "length_m");
     hf_json_num(&j, (double)v->length_m);
     hf_json_key(&j, "control_point_m");
@@ -227,9 +237,13 @@ static void json_describe(const char *path, const hf_vessel_t *v, const hf_cfgma
     hf_json_num_array(&j, w, cm->m);
     hf_json_end_object(&j);
 
-    /* Walsh structure of T (hf_walsh_init_cfgmat): which Walsh rows, the scalings q_j. */
-    static hf_walsh_t walsh;
-    const hf_status_t ws = hf_walsh_init_cfgmat(&walsh, cm, v, NULL);
+    /* Walsh structure of T (the test hf_alloc_init makes for auto/walsh): which Walsh rows,
+     * the scalings q_j. */
+    static hf_alloc_t wa;
+    hf_alloc_config_default(&acfg); /* method auto: tries Walsh first */
+    (void)hf_alloc_init(&wa, v, &acfg);
+    const hf_status_t ws = wa.walsh_status;
+    const hf_walsh_t *const wp = &wa.u.walsh;
     hf_json_key(&j, "walsh");
     hf_json_begin_object(&j);
     hf_json_key(&j, "structured");
@@ -238,20 +252,20 @@ static void json_describe(const char *path, const hf_vessel_t *v, const hf_cfgma
     hf_json_str(&j, hf_status_str(ws));
     hf_json_key(&j, "rows");
     hf_json_begin_array(&j);
-    for (uint32_t r = 0; ws == HF_OK && r < walsh.d; ++r) {
-        hf_json_int(&j, walsh.row[r]);
+    for (uint32_t r = 0; ws == HF_OK && r < wp->d; ++r) {
+        hf_json_int(&j, wp->row[r]);
     }
     hf_json_end_array(&j);
     hf_json_key(&j, "q");
     double q[HF_WALSH_MAX_D];
-    for (uint32_t r = 0; ws == HF_OK && r < walsh.d; ++r) {
-        q[r] = (double)walsh.q[r];
+    for (uint32_t r = 0; ws == HF_OK && r < wp->d; ++r) {
+        q[r] = (double)wp->q[r];
     }
-    hf_json_num_array(&j, q, ws == HF_OK ? walsh.d : 0U);
+    hf_json_num_array(&j, q, ws == HF_OK ? wp->d : 0U);
     hf_json_key(&j, "null_rows");
     hf_json_begin_array(&j);
-    for (uint32_t r = 0; ws == HF_OK && r < walsh.n - walsh.d; ++r) {
-        hf_json_int(&j, walsh.null_row[r]);
+    for (uint32_t r = 0; ws == HF_OK && r < wp->n - wp->d; ++r) {
+        hf_json_int(&j, wp->null_row[r]);
     }
     hf_json_end_array(&j);
     hf_json_end_object(&j);

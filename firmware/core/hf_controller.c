@@ -6,9 +6,9 @@
 /// Relative shortfall of the achieved thrust (of tau_max) that counts as saturation.
 #define HF_CTL_SAT_REL HF_R(1e-3)
 
-static hf_mask_t thr_mask(uint32_t n)
+static hf_thr_mask_t thr_mask(uint32_t n)
 {
-    return n >= 32U ? (hf_mask_t)0xFFFFFFFFu : (hf_mask_t)(((hf_mask_t)1U << n) - 1U);
+    return n >= 32U ? (hf_thr_mask_t)0xFFFFFFFFu : (hf_thr_mask_t)(((hf_thr_mask_t)1U << n) - 1U);
 }
 
 hf_status_t hf_controller_config_default(hf_controller_config_t *cfg, const hf_vessel_t *vessel,
@@ -25,7 +25,8 @@ hf_status_t hf_controller_config_default(hf_controller_config_t *cfg, const hf_v
     if (st == HF_OK) {
         st = hf_guid_config_default(&cfg->guid, vessel, dt_s);
     }
-    hf_minpower_config_default(&cfg->mp);
+    hf_alloc_config_default(&cfg->alloc);
+    cfg->alloc.method = vessel->alloc_method;
     cfg->depth_filter_s = HF_R(0.5);
     /* Capacity bound per axis: every column at its thruster's largest rating. */
     hf_cfgmat_t cm;
@@ -83,10 +84,7 @@ hf_status_t hf_controller_init(hf_controller_t *self, const hf_vessel_t *vessel,
     self->cfg = *cfg;
     self->cfg.ekf.dt_s = cfg->dt_s;
     self->cfg.guid.dt_s = cfg->dt_s;
-    hf_status_t st = hf_cfgmat_build(&self->cm, vessel);
-    if (st == HF_OK) {
-        st = hf_ekf_init(&self->ekf, &self->cfg.ekf);
-    }
+    hf_status_t st = hf_ekf_init(&self->ekf, &self->cfg.ekf);
     if (st == HF_OK) {
         st = hf_guid_init(&self->guid, &self->cfg.guid);
     }
@@ -136,23 +134,8 @@ hf_status_t hf_controller_init(hf_controller_t *self, const hf_vessel_t *vessel,
         st = hf_pid_init(&self->depth_pid, &dc);
     }
     if (st == HF_OK) {
-        const hf_alloc_method_t am = vessel->alloc_method;
-        self->use_walsh = false;
-        if (am == HF_ALLOC_WALSH || am == HF_ALLOC_AUTO) {
-            const hf_status_t ws =
-                hf_walsh_init_cfgmat(&self->alloc.walsh.w, &self->cm, vessel, NULL);
-            if (ws == HF_OK) {
-                self->use_walsh = true;
-            } else if (am == HF_ALLOC_WALSH) {
-                st = ws;
-            }
-        }
-        if (st == HF_OK && !self->use_walsh) {
-            st = hf_minpower_init(&self->alloc.mp.m, vessel, &cfg->mp);
-        }
-    }
-    if (st == HF_OK) {
-        st = hf_thrmap_init(&self->map, vessel);
+        self->cfg.alloc.method = vessel->alloc_method; /* the vessel decides (see the header) */
+        st = hf_alloc_init(&self->alloc, vessel, &self->cfg.alloc);
     }
     if (st != HF_OK) {
         return st;
@@ -181,12 +164,7 @@ void hf_controller_reset(hf_controller_t *self)
     hf_ekf_reset(&self->ekf);
     hf_pid_reset(&self->pid);
     hf_pid_reset(&self->depth_pid);
-    if (self->use_walsh) {
-        hf_walsh_reset(&self->alloc.walsh.w);
-    } else {
-        hf_minpower_reset(&self->alloc.mp.m);
-    }
-    hf_thrmap_reset(&self->map);
+    hf_alloc_reset(&self->alloc);
     const hf_real_t zero[HF_DOF] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
     hf_guid_reset(&self->guid, zero, HF_R(0.0));
     self->have_ref = false;
@@ -203,7 +181,7 @@ void hf_controller_reset(hf_controller_t *self)
     for (uint32_t i = 0; i < HF_MAX_THRUSTERS; ++i) {
         self->angle_cmd[i] = HF_R(0.0);
     }
-    self->pending = 0;
+    self->pending = HF_CTL_PENDING_NONE;
     self->pending_depth_set = false;
     self->pending_n = 0;
     const hf_controller_counters_t z = {0};
@@ -221,7 +199,7 @@ hf_status_t hf_controller_set_point(hf_controller_t *self, const hf_real_t eta_s
     if (self->have_ref) {
         return hf_guid_set_point(&self->guid, eta_sp);
     }
-    self->pending = 1;
+    self->pending = HF_CTL_PENDING_SET_POINT;
     for (unsigned j = 0; j < HF_DOF; ++j) {
         self->pending_sp[j] = eta_sp[j];
     }
@@ -258,7 +236,7 @@ hf_status_t hf_controller_set_track(hf_controller_t *self, const hf_waypoint_t *
     if (self->have_ref) {
         return hf_guid_set_track(&self->guid, wp, n);
     }
-    self->pending = 2;
+    self->pending = HF_CTL_PENDING_TRACK;
     self->pending_n = n;
     for (uint32_t i = 0; i < n; ++i) {
         self->pending_wp[i] = wp[i];
@@ -273,12 +251,12 @@ static void start_reference(hf_controller_t *self, const hf_real_t eta_cp[HF_DOF
     if (self->pending_depth_set) {
         (void)hf_guid_set_depth(&self->guid, self->pending_depth);
     }
-    if (self->pending == 1) {
+    if (self->pending == HF_CTL_PENDING_SET_POINT) {
         (void)hf_guid_set_point(&self->guid, self->pending_sp);
-    } else if (self->pending == 2) {
+    } else if (self->pending == HF_CTL_PENDING_TRACK) {
         (void)hf_guid_set_track(&self->guid, self->pending_wp, self->pending_n);
     }
-    self->pending = 0;
+    self->pending = HF_CTL_PENDING_NONE;
     self->pending_depth_set = false;
     self->have_ref = true;
 }
@@ -295,50 +273,39 @@ static int8_t shortfall_dir(hf_real_t demand, hf_real_t achieved, hf_real_t scal
     return 0;
 }
 
-/// Allocation of the horizontal demand over the ready thrusters.
-static void allocate(hf_controller_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready,
-                     hf_controller_output_t *out)
+/// Allocation of the horizontal demand over the ready thrusters and the thruster mapping
+/// (hf_alloc.h); then the controller's own shortfall test for the PID (sat_dir), which is not
+/// an allocator flag.
+static void allocate(hf_controller_t *self, const hf_real_t tau[HF_DOF], hf_thr_mask_t ready,
+                     const hf_real_t *angle_now, hf_controller_output_t *out)
 {
     hf_controller_status_t *st = &out->st;
-    if (self->use_walsh) {
-        hf_walsh_output_t *wo = &self->alloc.walsh.out;
-        hf_walsh_step(&self->alloc.walsh.w, tau, wo);
-        for (uint32_t c = 0; c < HF_MAX_GEN; ++c) {
-            out->f[c] = c < self->alloc.walsh.w.n ? wo->f_N[c] : HF_R(0.0);
-        }
-        for (unsigned j = 0; j < HF_DOF; ++j) {
-            st->tau_achieved[j] = wo->tau_achieved[j];
-        }
-        st->alloc_flags = (wo->saturated != 0U ? HF_MP_FLAG_SATURATED : 0U) |
-                          (wo->status == HF_E_UNDERACTUATED ? HF_MP_FLAG_UNDERACTUATED : 0U) |
-                          (wo->status == HF_E_ARG ? HF_MP_FLAG_BAD_INPUT : 0U);
-    } else {
-        hf_minpower_output_t *mo = &self->alloc.mp.out;
-        hf_minpower_step(&self->alloc.mp.m, tau, ready, mo);
-        for (uint32_t c = 0; c < HF_MAX_GEN; ++c) {
-            out->f[c] = c < mo->m ? mo->f[c] : HF_R(0.0);
-        }
-        for (unsigned j = 0; j < HF_DOF; ++j) {
-            st->tau_achieved[j] = mo->tau_achieved[j];
-        }
-        st->alloc_flags = mo->flags;
+    const hf_alloc_input_t ai = {{tau[0], tau[1], tau[2]}, ready, angle_now};
+    const hf_alloc_output_t *ao = &self->alloc_out;
+    hf_alloc_step(&self->alloc, &ai, &self->alloc_out);
+    for (uint32_t c = 0; c < HF_MAX_GEN; ++c) {
+        out->f[c] = ao->f[c];
     }
+    out->thr = ao->thr;
+    for (unsigned j = 0; j < HF_DOF; ++j) {
+        st->tau_achieved[j] = ao->tau_achieved[j];
+    }
+    st->alloc_flags = ao->flags;
     bool short_any = false;
     for (unsigned j = 0; j < HF_DOF; ++j) {
         st->sat_dir[j] = shortfall_dir(tau[j], st->tau_achieved[j], self->cfg.tau_max[j]);
         short_any = short_any || st->sat_dir[j] != 0;
     }
     if (short_any) {
-        st->alloc_flags |= HF_MP_FLAG_INFEASIBLE;
         self->count.alloc_saturated++;
     }
-    if ((st->alloc_flags & HF_MP_FLAG_INFEASIBLE) != 0U) {
+    if ((ao->flags & HF_ALLOC_FLAG_INFEASIBLE) != 0U) {
         self->count.alloc_infeasible++;
     }
-    if ((st->alloc_flags & HF_MP_FLAG_UNDERACTUATED) != 0U) {
+    if ((ao->flags & HF_ALLOC_FLAG_UNDERACTUATED) != 0U) {
         self->count.alloc_underactuated++;
     }
-    if ((st->alloc_flags & HF_MP_FLAG_BAD_INPUT) != 0U) {
+    if ((ao->flags & HF_ALLOC_FLAG_BAD_INPUT) != 0U) {
         self->count.alloc_bad_input++;
     }
 }
@@ -368,7 +335,7 @@ static void depth_filter(hf_controller_t *self, const hf_controller_input_t *in)
 }
 
 /// Depth control: classic PID to the reference, equal share over the ready vertical thrusters.
-static void depth_control(hf_controller_t *self, hf_mask_t ready, hf_controller_output_t *out)
+static void depth_control(hf_controller_t *self, hf_thr_mask_t ready, hf_controller_output_t *out)
 {
     hf_controller_status_t *st = &out->st;
     if (!self->depth_init) {
@@ -420,22 +387,17 @@ void hf_controller_step(hf_controller_t *self, const hf_controller_input_t *in,
     static const hf_controller_status_t k_zero_status;
     hf_controller_status_t *st = &out->st;
     *st = k_zero_status;
-    zero_commands(self, out);
     if (!self->configured) {
+        zero_commands(self, out);
         return;
     }
     self->count.ticks++;
 
-    /* Readiness: a changed set takes effect in this tick. */
-    const hf_mask_t all = thr_mask(self->n_thr);
-    const hf_mask_t ready = in->ready & all;
+    /* Readiness: a changed set takes effect in this tick (inside hf_alloc_step). */
+    const hf_thr_mask_t ready = in->ready & thr_mask(self->n_thr);
     if (!self->have_last_ready || ready != self->last_ready) {
         if (self->have_last_ready) {
             self->count.ready_changes++;
-        }
-        if (self->use_walsh) {
-            const uint64_t failed_cols = hf_cfgmat_columns_of(&self->cm, all & ~ready);
-            (void)hf_walsh_set_failed(&self->alloc.walsh.w, (hf_mask_t)failed_cols);
         }
         self->last_ready = ready;
         self->have_last_ready = true;
@@ -466,8 +428,9 @@ void hf_controller_step(hf_controller_t *self, const hf_controller_input_t *in,
     case HF_EKF_MEAS_INIT:
         break;
     }
-    st->walsh = self->use_walsh;
+    st->walsh = self->alloc.method == HF_ALLOC_WALSH;
     if (!st->est.initialised) {
+        zero_commands(self, out);
         for (unsigned j = 0; j < HF_DOF; ++j) {
             self->tau_prev[j] = HF_R(0.0);
         }
@@ -493,7 +456,16 @@ void hf_controller_step(hf_controller_t *self, const hf_controller_input_t *in,
     /* 3. PD + windowed I (eq. 14-16) at the control point, in the body frame. */
     hf_pid_input_t pi;
     hf_pid_output_t po;
-    hf_pid_cp_error(st->ref.eta_d, st->ref.eta_d_dot, eta, st->est.nu, self->cp, pi.e, pi.e_dot);
+    hf_pid_cp_input_t ci;
+    for (unsigned j = 0; j < HF_DOF; ++j) {
+        ci.eta_d[j] = st->ref.eta_d[j];
+        ci.eta_d_dot[j] = st->ref.eta_d_dot[j];
+        ci.eta[j] = eta[j];
+        ci.nu[j] = st->est.nu[j];
+    }
+    ci.cp_m[0] = self->cp[0];
+    ci.cp_m[1] = self->cp[1];
+    hf_pid_cp_error(&ci, &pi);
     for (unsigned j = 0; j < HF_DOF; ++j) {
         pi.sat_dir[j] = self->sat_prev[j];
         st->e_body[j] = pi.e[j];
@@ -521,15 +493,10 @@ void hf_controller_step(hf_controller_t *self, const hf_controller_input_t *in,
     st->window_edge = po.window_edge;
     self->count.pid_bad_input = self->pid.n_bad_input;
 
-    /* 4. Allocation over the ready thrusters; 5. mapping. */
-    allocate(self, tau, ready, out);
-    const hf_real_t *angle_now = in->angles_valid ? in->angle_rad : self->angle_cmd;
-    hf_thrmap_step(&self->map, out->f, angle_now, &out->thr);
+    /* 4. Allocation over the ready thrusters, 5. mapping (both in hf_alloc_step; a thruster
+     * not ready has zero thrust and speed). Every command of out is written here. */
+    allocate(self, tau, ready, in->angles_valid ? in->angle_rad : self->angle_cmd, out);
     for (uint32_t i = 0; i < self->n_thr; ++i) {
-        if (((ready >> i) & 1U) == 0U) {
-            out->thr.cmd[i].thrust_N = HF_R(0.0);
-            out->thr.cmd[i].speed_rps = HF_R(0.0);
-        }
         self->angle_cmd[i] = out->thr.cmd[i].angle_rad;
     }
     if ((out->thr.flags & HF_TM_FLAG_CLAMPED) != 0U) {

@@ -12,9 +12,9 @@
 ///      M R^T a_d + D R^T v_d and bias feed-forward -R^T b; the allocator's saturation on the
 ///      previous tick stops the integral growing in that axis.
 ///   4. Allocation over the ready thrusters (a thruster not ready is excluded in this very
-///      tick): Walsh (hf_walsh.h) or minimum power (hf_minpower.h) by vessel->alloc_method
-///      (AUTO: Walsh when T has the structure).
-///   5. Thruster mapping (hf_thrmap.h): thrust, angle, shaft speed per thruster.
+///      tick) through hf_alloc.h: Walsh (hf_walsh.h) or minimum power (hf_minpower.h) by
+///      vessel->alloc_method (AUTO: Walsh when T has the structure),
+///   5. and the thruster mapping (hf_thrmap.h): thrust, angle, shaft speed per thruster.
 ///   6. Depth (vessels with depth.enabled and vertical thrusters): an alpha-beta filter on the
 ///      measured depth, a classic PID (rate gain ki_N_m_s) to the guidance's depth reference,
 ///      heave force shared equally by the ready vertical thrusters within their limits.
@@ -24,6 +24,7 @@
 #ifndef HF_CONTROLLER_H
 #define HF_CONTROLLER_H
 
+#include "hf_alloc.h"
 #include "hf_ekf.h"
 #include "hf_guidance.h"
 #include "hf_minpower.h"
@@ -46,9 +47,11 @@ typedef struct {
     /// the DP observer's usual disturbance feed-forward. Default off: the paper counts on the
     /// windowed integral alone (and its simulation used no estimator at all).
     bool bias_feedforward;
-    hf_ekf_config_t ekf;     ///< estimator tuning (its dt_s is overwritten by dt_s)
-    hf_guid_config_t guid;   ///< guidance limits (its dt_s is overwritten by dt_s)
-    hf_minpower_config_t mp; ///< minimum-power options (rudder mode, axis priority)
+    hf_ekf_config_t ekf;   ///< estimator tuning (its dt_s is overwritten by dt_s)
+    hf_guid_config_t guid; ///< guidance limits (its dt_s is overwritten by dt_s)
+    /// Allocation options (hf_alloc.h): minimum power (rudder mode, axis priority), Walsh. Its
+    /// method is overwritten by vessel->alloc_method at init (the vessel file decides).
+    hf_alloc_config_t alloc;
     /// |tau| clamp of the PID per axis (N, N, N m) and the bound on |F_I|. Default: the sum of
     /// the thrusters' contributions to each axis (an upper bound of the capacity).
     hf_real_t tau_max[HF_DOF];
@@ -65,9 +68,9 @@ typedef struct {
     bool z_valid;      ///< false: no position reference this tick
     hf_real_t depth_m; ///< measured depth, m (down positive)
     bool depth_valid;
-    /// Thruster readiness (bit i = thruster index i); a thruster not ready gets zero thrust
-    /// and is left out of the allocation in this tick.
-    hf_mask_t ready;
+    /// Thruster readiness, a thruster mask (bit i = thruster index i); a thruster not ready gets
+    /// zero thrust and is left out of the allocation in this tick.
+    hf_thr_mask_t ready;
     /// Current azimuth / rudder angles (command frame), rad, for the mapping's reversal
     /// choice; used when angles_valid, else the last commanded angles are used.
     hf_real_t angle_rad[HF_MAX_THRUSTERS];
@@ -77,15 +80,17 @@ typedef struct {
 /// Counters (monotonic since init / reset).
 typedef struct {
     uint32_t ticks;
-    uint32_t meas_missing;        ///< ticks without a position measurement
-    uint32_t meas_nan;            ///< non-finite measurements rejected
-    uint32_t meas_gated;          ///< measurements rejected by the innovation gate
-    uint32_t ekf_reinit;          ///< EKF re-initialisations on a persistent jump
-    uint32_t pid_bad_input;       ///< PID ticks rejected (non-finite error)
-    uint32_t alloc_saturated;     ///< ticks with an axis short of its demand
-    uint32_t alloc_infeasible;    ///< ticks whose demand could not be met
-    uint32_t alloc_underactuated; ///< ticks with too few ready thrusters for 3 DOF
-    uint32_t alloc_bad_input;     ///< non-finite demand reached the allocator (zero thrust)
+    uint32_t meas_missing;  ///< ticks without a position measurement
+    uint32_t meas_nan;      ///< non-finite measurements rejected
+    uint32_t meas_gated;    ///< measurements rejected by the innovation gate
+    uint32_t ekf_reinit;    ///< EKF re-initialisations on a persistent jump
+    uint32_t pid_bad_input; ///< PID ticks rejected (non-finite error)
+    /// ticks with an axis short of its demand by more than 1e-3 of tau_max (the controller's
+    /// own test, the one behind sat_dir; not an allocator flag)
+    uint32_t alloc_saturated;
+    uint32_t alloc_infeasible;    ///< ticks with HF_ALLOC_FLAG_INFEASIBLE
+    uint32_t alloc_underactuated; ///< ticks with HF_ALLOC_FLAG_UNDERACTUATED
+    uint32_t alloc_bad_input;     ///< ticks with HF_ALLOC_FLAG_BAD_INPUT (zero thrust)
     uint32_t thr_clamped;         ///< ticks in which the mapping clamped a command
     uint32_t depth_missing;       ///< depth-loop ticks without a valid depth
     uint32_t ready_changes;       ///< ticks in which the readiness mask changed
@@ -100,11 +105,15 @@ typedef struct {
     hf_real_t e_body[HF_DOF];       ///< control-point error in the body frame (eq. 14)
     hf_real_t tau_demand[HF_DOF];   ///< PID (+ feed-forward) demand, body frame, N, N, N m
     hf_real_t tau_achieved[HF_DOF]; ///< what the allocation gives within the limits
-    int8_t sat_dir[HF_DOF];         ///< per axis: +1 / -1 demand short in that direction
-    hf_real_t f_i[HF_DOF];          ///< integral term F_I (eq. 16), N, N, N m
-    bool window_edge;               ///< F_I changed this tick
-    uint32_t alloc_flags;           ///< HF_MP_FLAG_* (minpower) or the Walsh equivalents
-    bool walsh;                     ///< the Walsh allocator is in use
+    /// per axis: +1 / -1 when the achieved tau is short of the demand in that direction by more
+    /// than 1e-3 of tau_max, else 0 (feeds the PID's conditional integration next tick)
+    int8_t sat_dir[HF_DOF];
+    hf_real_t f_i[HF_DOF]; ///< integral term F_I (eq. 16), N, N, N m
+    bool window_edge;      ///< F_I changed this tick
+    /// HF_ALLOC_FLAG_* of this tick's allocation (hf_alloc.h; the same bits as HF_MP_FLAG_*),
+    /// exactly as the allocator set them
+    uint32_t alloc_flags;
+    bool walsh; ///< the Walsh allocator is in use
     /* depth loop */
     hf_real_t depth_est_m, depth_rate_m_s, heave_demand_N, heave_achieved_N, depth_f_i;
     hf_controller_counters_t count;
@@ -117,29 +126,24 @@ typedef struct {
     hf_controller_status_t st;
 } hf_controller_output_t;
 
+/// Guidance request made before the first estimate, applied when the estimator starts.
+typedef enum {
+    HF_CTL_PENDING_NONE = 0,      ///< nothing requested
+    HF_CTL_PENDING_SET_POINT = 1, ///< a DP set point (pending_sp)
+    HF_CTL_PENDING_TRACK = 2      ///< a waypoint track (pending_wp, pending_n)
+} hf_ctl_pending_t;
+
 /// Controller state: every sub-module's state, no pointers. About 24 kB in double, 13 kB in float
-/// (the two allocators share a union).
+/// (the two allocators share a union inside hf_alloc_t).
 typedef struct {
     hf_controller_config_t cfg;
     bool configured;
-    hf_cfgmat_t cm;
     hf_ekf_t ekf;
     hf_guid_t guid;
     hf_pid_t pid;
     hf_pid_t depth_pid;
-    bool use_walsh;
-    /// The one allocator in use (use_walsh selects the member) and its output workspace.
-    union {
-        struct {
-            hf_walsh_t w;
-            hf_walsh_output_t out;
-        } walsh;
-        struct {
-            hf_minpower_t m;
-            hf_minpower_output_t out;
-        } mp;
-    } alloc;
-    hf_thrmap_t map;
+    hf_alloc_t alloc;            ///< allocation and thruster mapping (alloc.method: which one)
+    hf_alloc_output_t alloc_out; ///< its output workspace
     /* vessel data used per tick */
     hf_real_t cp[2];
     hf_real_t mass[HF_DOF], damp[HF_DOF];
@@ -150,7 +154,7 @@ typedef struct {
     hf_real_t vert_fwd[HF_MAX_THRUSTERS], vert_rev[HF_MAX_THRUSTERS], vert_k[HF_MAX_THRUSTERS];
     /* tick-to-tick state */
     bool have_ref;
-    hf_mask_t last_ready;
+    hf_thr_mask_t last_ready;
     bool have_last_ready;
     hf_real_t tau_prev[HF_DOF];
     int8_t sat_prev[HF_DOF];
@@ -159,7 +163,7 @@ typedef struct {
     bool depth_init;
     hf_real_t depth_x, depth_v, depth_alpha, depth_beta;
     /* pending guidance requests (made before the first estimate) */
-    int pending; ///< 0 none, 1 set point, 2 track
+    hf_ctl_pending_t pending;
     hf_real_t pending_sp[HF_DOF];
     bool pending_depth_set;
     hf_real_t pending_depth;
@@ -168,16 +172,18 @@ typedef struct {
     hf_controller_counters_t count;
 } hf_controller_t;
 
-/// Defaults for a vessel: EKF and guidance from their *_config_default, minimum-power
-/// defaults, WINDOWED PID, feed-forward on, bias feed-forward = vessel->bias_feedforward
-/// (default false), tau_max from the thrusters. HF_E_ARG on NULL.
+/// Defaults for a vessel: EKF and guidance from their *_config_default, allocation defaults
+/// (hf_alloc_config_default) with method = vessel->alloc_method, WINDOWED PID, feed-forward on,
+/// bias feed-forward = vessel->bias_feedforward (default false), tau_max from the thrusters.
+/// HF_E_ARG on NULL.
 hf_status_t hf_controller_config_default(hf_controller_config_t *cfg, const hf_vessel_t *vessel,
                                          hf_real_t dt_s);
 
 /// Build every sub-module for the vessel (gains vessel->gains, depth vessel->depth, control
-/// point, allocation method). The vessel is read here only (not kept). Returns the first
-/// error of a sub-module's init (HF_E_ARG, HF_E_RANGE, HF_E_NOT_WALSH when alloc_method is
-/// WALSH and T has no Walsh structure, ...). On error the controller commands zero thrust.
+/// point, allocation method vessel->alloc_method with the options cfg->alloc). The vessel is
+/// read here only (not kept). Returns the first error of a sub-module's init (HF_E_ARG,
+/// HF_E_RANGE, HF_E_NOT_WALSH when alloc_method is WALSH and T has no Walsh structure, ...). On
+/// error the controller commands zero thrust.
 hf_status_t hf_controller_init(hf_controller_t *self, const hf_vessel_t *vessel,
                                const hf_controller_config_t *cfg);
 

@@ -66,18 +66,18 @@ hf_status_t hf_cfgmat_build(hf_cfgmat_t *self, const hf_vessel_t *vessel)
     return HF_OK;
 }
 
-uint64_t hf_cfgmat_columns_of(const hf_cfgmat_t *self, hf_mask_t thr_mask)
+hf_col_mask_t hf_cfgmat_columns_of(const hf_cfgmat_t *self, hf_thr_mask_t thr_mask)
 {
-    uint64_t cols = 0;
+    hf_col_mask_t cols = 0;
     for (uint32_t j = 0; j < self->m; ++j) {
         if ((thr_mask >> self->col_thr[j]) & 1U) {
-            cols |= (uint64_t)1 << j;
+            cols |= (hf_col_mask_t)1 << j;
         }
     }
     return cols;
 }
 
-uint32_t hf_cfgmat_rank(const hf_cfgmat_t *self, uint64_t col_mask)
+uint32_t hf_cfgmat_rank(const hf_cfgmat_t *self, hf_col_mask_t col_mask)
 {
     /* Rank of the 3 x k matrix by row reduction on the columns in col_mask; the tolerance is
      * relative to the largest entry so that metres and newtons mix safely. */
@@ -126,12 +126,12 @@ uint32_t hf_cfgmat_rank(const hf_cfgmat_t *self, uint64_t col_mask)
     return rank;
 }
 
-hf_mask_t hf_vessel_group_mask(const hf_vessel_t *vessel, int32_t power_group)
+hf_thr_mask_t hf_vessel_group_mask(const hf_vessel_t *vessel, int32_t power_group)
 {
-    hf_mask_t mask = 0;
+    hf_thr_mask_t mask = 0;
     for (uint32_t i = 0; i < vessel->n_thrusters; ++i) {
         if (vessel->thr[i].power_group == power_group) {
-            mask |= (hf_mask_t)1U << i;
+            mask |= (hf_thr_mask_t)1U << i;
         }
     }
     return mask;

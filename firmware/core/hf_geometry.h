@@ -33,15 +33,16 @@ typedef struct {
 /// HF_E_CAPACITY if the columns would exceed HF_MAX_GEN. Cost: O(n_thrusters).
 hf_status_t hf_cfgmat_build(hf_cfgmat_t *self, const hf_vessel_t *vessel);
 
-/// Column mask (bit j = column j) of the thrusters in thr_mask (bit i = thruster i).
-uint64_t hf_cfgmat_columns_of(const hf_cfgmat_t *self, hf_mask_t thr_mask);
+/// Column mask (bit j = column j of T) of the thrusters in thr_mask (bit i = thruster index i):
+/// the one conversion between the two kinds of set. Vertical thrusters have no column.
+hf_col_mask_t hf_cfgmat_columns_of(const hf_cfgmat_t *self, hf_thr_mask_t thr_mask);
 
 /// Rank of T restricted to the columns in col_mask (0..3), by Gaussian elimination with a
 /// relative tolerance. Used to refuse layouts that cannot act in surge, sway and yaw.
-uint32_t hf_cfgmat_rank(const hf_cfgmat_t *self, uint64_t col_mask);
+uint32_t hf_cfgmat_rank(const hf_cfgmat_t *self, hf_col_mask_t col_mask);
 
-/// Mask of the thrusters with the given power group (bit i = thruster i).
-hf_mask_t hf_vessel_group_mask(const hf_vessel_t *vessel, int32_t power_group);
+/// Thruster mask (bit i = thruster index i) of the thrusters in the given power group.
+hf_thr_mask_t hf_vessel_group_mask(const hf_vessel_t *vessel, int32_t power_group);
 
 /// Index of the thruster with this id, or -1.
 int32_t hf_vessel_find_id(const hf_vessel_t *vessel, int32_t id);

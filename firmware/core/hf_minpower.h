@@ -3,20 +3,20 @@
 /// main-propeller-with-rudder procedure ([DP-tanker] section 4, Fig. 3), thrust saturation,
 /// failed thrusters / power groups and an axis priority for infeasible demands.
 ///
-/// Problem (seed eq. 19): minimise f^T W f subject to T f = tau, over the generalised thrusts f
-/// of hf_geometry.h (one column per tunnel/fixed thruster, two (fx, fy) per azimuth and per
-/// main propeller with rudder). W is diagonal, W_jj = 1 / max_fwd_N^2 of the column's thruster,
-/// so that the weighting "has an inverse relationship with the maximum thrust" (seed, after
+/// Problem ([DP-tanker] eq. 19): minimise f^T W f subject to T f = tau, over the generalised
+/// thrusts f of hf_geometry.h (one column per tunnel/fixed thruster, two (fx, fy) per azimuth and
+/// per main propeller with rudder). W is diagonal, W_jj = 1 / max_fwd_N^2 of the column's thruster,
+/// so that the weighting "has an inverse relationship with the maximum thrust" ([DP-tanker], after
 /// eq. 19) and f^T W f is the sum of squared thrust utilisations (dimensionless).
-/// Closed form of the KKT system (seed eq. 22-23):  f = W^-1 T^T (T W^-1 T^T)^-1 tau.
+/// Closed form of the KKT system ([DP-tanker] eq. 22-23):  f = W^-1 T^T (T W^-1 T^T)^-1 tau.
 ///
 /// Per-call cost (hf_minpower_step, fast paths, FREE rudder mode): with no active constraint,
 /// one 3 x m matrix-vector product on factors precomputed when the readiness mask or the
 /// limits change plus a limit check without sqrt/atan2 (tanker, m = 9: ~390 instructions);
 /// with only a rudder limit active, a rank-one (Sherman-Morrison) update of the 3x3 system
 /// (~1,300); with any other limit active, the exact dual Newton solver, typically 3-4
-/// iterations (~4,100). Otherwise (infeasible demands, astern, SEED mode, under-actuation) the
-/// general active-set path: one 3x3 Cholesky solve per iteration, at most HF_MP_MAX_ITER
+/// iterations (~4,100). Otherwise (infeasible demands, astern, PAPER rudder mode, under-actuation)
+/// the general active-set path: one 3x3 Cholesky solve per iteration, at most HF_MP_MAX_ITER
 /// iterations per pass and at most 1 + HF_DOF + HF_MP_BISECT passes.
 /// No heap, no recursion, all workspaces inside hf_minpower_t. See docs/minpower.md.
 #ifndef HF_MINPOWER_H
@@ -59,10 +59,10 @@ typedef enum {
     /// the paper's procedure: clamp the angle to the nearest limit, FIX the force components
     /// there (magnitude = the virtual azimuth's magnitude, capped at max_fwd_N), take them out
     /// of the problem (tau -= their effect) and re-solve the reduced problem for the others.
-    HF_MP_RUDDER_SEED = 0,
+    HF_MP_RUDDER_PAPER = 0,
     /// The better variant (default): clamp the angle, keep the thrust magnitude FREE along the
     /// clamped direction (one axial column at that angle) and re-solve. Never costs more than
-    /// HF_MP_RUDDER_SEED on the same demand when no other limit is active.
+    /// HF_MP_RUDDER_PAPER on the same demand when no other limit is active.
     HF_MP_RUDDER_FREE = 1
 } hf_mp_rudder_mode_t;
 
@@ -220,7 +220,7 @@ hf_status_t hf_minpower_set_limits(hf_minpower_t *self, uint32_t idx, hf_real_t 
 void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
                       hf_minpower_output_t *out);
 
-/// The bare closed form f = W^-1 T^T (T W^-1 T^T)^-1 tau (seed eq. 23) over the thrusters in
+/// The bare closed form f = W^-1 T^T (T W^-1 T^T)^-1 tau ([DP-tanker] eq. 23) over the thrusters in
 /// ready_mask, ignoring every limit and the rudder: the "no active constraint" kernel for
 /// benchmarks and references. out->f has out->m entries (SI, N); failed columns are zero;
 /// out->flags has HF_MP_FLAG_UNDERACTUATED when rank < 3 (then a priority-damped least

@@ -149,10 +149,15 @@ void hf_pid_step(hf_pid_t *self, const hf_pid_input_t *in, hf_pid_output_t *out)
     }
 }
 
-void hf_pid_cp_error(const hf_real_t eta_d[HF_DOF], const hf_real_t eta_d_dot[HF_DOF],
-                     const hf_real_t eta[HF_DOF], const hf_real_t nu[HF_DOF], const hf_real_t cp[2],
-                     hf_real_t e[HF_DOF], hf_real_t e_dot[HF_DOF])
+void hf_pid_cp_error(const hf_pid_cp_input_t *in, hf_pid_input_t *out)
 {
+    const hf_real_t *eta_d = in->eta_d;
+    const hf_real_t *eta_d_dot = in->eta_d_dot;
+    const hf_real_t *eta = in->eta;
+    const hf_real_t *nu = in->nu;
+    const hf_real_t *cp = in->cp_m;
+    hf_real_t *e = out->e;
+    hf_real_t *e_dot = out->e_dot;
     const hf_real_t c = hf_cos(eta[2]);
     const hf_real_t s = hf_sin(eta[2]);
     /* Control point in the earth frame: p_cp = p + R(psi) cp ([DP-tanker] eq. 1 rotation). */

@@ -98,17 +98,21 @@ void hf_pid_reset(hf_pid_t *self);
 /// Cost: O(n_axes), no loops beyond that.
 void hf_pid_step(hf_pid_t *self, const hf_pid_input_t *in, hf_pid_output_t *out);
 
-/// Eq. 14 at a control point, rotated into the body frame.
-/// eta_d: desired control-point pose in the earth frame [x_m, y_m, psi_rad];
-/// eta_d_dot: its rate [m/s, m/s, rad/s] (earth frame);
-/// eta: the vessel's (centre of gravity) pose [x, y, psi] (earth); nu: body velocity [u, v, r];
-/// cp: control point in the body frame [x_m, y_m].
-/// e: [R^T (p_d - p_cp), wrap(psi_d - psi)]; e_dot: [R^T p_d_dot - (u - r y_cp, v + r x_cp),
-/// r_d - r] (the rotation of the error itself is neglected, as is usual at DP speeds).
+/// Input of hf_pid_cp_error: the reference and the estimate of one tick.
+typedef struct {
+    hf_real_t eta_d[HF_DOF];     ///< desired control-point pose, earth frame: x_m, y_m, psi_rad
+    hf_real_t eta_d_dot[HF_DOF]; ///< its rate, earth frame: m/s, m/s, rad/s
+    hf_real_t eta[HF_DOF];       ///< the vessel's (centre of gravity) pose, earth frame
+    hf_real_t nu[HF_DOF];        ///< body velocity: u m/s, v m/s, r rad/s
+    hf_real_t cp_m[2];           ///< control point in the body frame: x_m, y_m
+} hf_pid_cp_input_t;
+
+/// Eq. 14 at a control point, rotated into the body frame, into the PID's input:
+/// out->e = [R^T (p_d - p_cp), wrap(psi_d - psi)]; out->e_dot = [R^T p_d_dot - (u - r y_cp,
+/// v + r x_cp), r_d - r] (the rotation of the error itself is neglected, as is usual at DP
+/// speeds). Axes 0..2 of e and e_dot are written; out->sat_dir is left alone.
 /// NaN in gives NaN out (hf_pid_step then rejects the tick). Cost: one sin/cos pair.
-void hf_pid_cp_error(const hf_real_t eta_d[HF_DOF], const hf_real_t eta_d_dot[HF_DOF],
-                     const hf_real_t eta[HF_DOF], const hf_real_t nu[HF_DOF], const hf_real_t cp[2],
-                     hf_real_t e[HF_DOF], hf_real_t e_dot[HF_DOF]);
+void hf_pid_cp_error(const hf_pid_cp_input_t *in, hf_pid_input_t *out);
 
 #ifdef __cplusplus
 }

@@ -64,7 +64,7 @@ hf_real_t hf_thrmap_speed_rps(hf_real_t thrust_N, hf_real_t k_thrust_N_s2)
     if (!hf_isfinite(thrust_N) || !hf_isfinite(k_thrust_N_s2) || !(k_thrust_N_s2 > HF_R(0.0))) {
         return HF_R(0.0);
     }
-    /* Inverse of thrust = k n |n| (seed eq. 24-25, K from the bollard-pull test). */
+    /* Inverse of thrust = k n |n| ([DP-tanker] eq. 24-25, K from the bollard-pull test). */
     const hf_real_t n = hf_sqrt(hf_fabs(thrust_N) / k_thrust_N_s2);
     return thrust_N < HF_R(0.0) ? -n : n;
 }
@@ -161,7 +161,7 @@ void hf_thrmap_one(const hf_thruster_cfg_t *cfg, hf_real_t fx_N, hf_real_t fy_N,
             angle = azimuth_limit(cfg, now, &flags); /* no thrust: do not slew */
             break;
         }
-        const hf_real_t a = hf_atan2(w, u); /* seed eq. 18 */
+        const hf_real_t a = hf_atan2(w, u); /* [DP-tanker] eq. 18 */
         const hf_real_t slew = hf_fabs(hf_wrap_pi(a - now));
         if (slew > HF_R(0.5) * HF_PI && cfg->max_rev_N > HF_R(0.0) && mag <= cfg->max_rev_N) {
             /* Reverse instead of slewing more than 90 deg: same force, opposite shaft. */
@@ -207,7 +207,7 @@ void hf_thrmap_one(const hf_thruster_cfg_t *cfg, hf_real_t fx_N, hf_real_t fy_N,
             angle = hf_clamp(now, cfg->angle_min_rad, cfg->angle_max_rad);
             break;
         }
-        /* The virtual azimuth's angle is the rudder angle (seed Fig. 3). */
+        /* The virtual azimuth's angle is the rudder angle ([DP-tanker] Fig. 3). */
         const hf_real_t a = hf_atan2(w, u);
         angle = hf_clamp(a, cfg->angle_min_rad, cfg->angle_max_rad);
         if (angle != a) {

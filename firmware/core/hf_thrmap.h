@@ -4,7 +4,7 @@
 ///
 ///  - Shaft speed from the bollard-pull law thrust = k n |n| ([DP-tanker] eq. 24-25, K):
 ///    n = sign(F) sqrt(|F| / k), rev/s.
-///  - Azimuth: angle = atan2(fy, fx) (seed eq. 18), thrust = |(fx, fy)|. Where the thruster
+///  - Azimuth: angle = atan2(fy, fx) ([DP-tanker] eq. 18), thrust = |(fx, fy)|. Where the thruster
 ///    can reverse (max_rev_N > 0) and the wanted direction is more than 90 deg from the current
 ///    angle, it is commanded at angle + pi with negative thrust instead of slewing through more
 ///    than 90 deg (the paper blames a 180 deg slew, pushing sideways meanwhile, for transients).

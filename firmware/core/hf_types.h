@@ -59,8 +59,18 @@ typedef enum {
 /// rudder contributes two (fx, fy), a tunnel or fixed thruster one.
 #define HF_MAX_GEN (2 * HF_MAX_THRUSTERS)
 
-/// A set of thrusters as a bit mask: bit i is thruster index i (not its id).
-typedef uint32_t hf_mask_t;
+/// A set of physical thrusters as a bit mask: bit i is thruster index i (into hf_vessel_t.thr,
+/// not its id). Readiness, failures and power groups are thruster masks.
+typedef uint32_t hf_thr_mask_t;
+
+/// A set of columns of the configuration matrix T (generalised thrusts, hf_geometry.h) as a bit
+/// mask: bit j is column j. An azimuth or main propeller owns two columns, a vertical thruster
+/// none, so a thruster mask must be converted (hf_cfgmat_columns_of), never cast. 64 bits:
+/// HF_MAX_GEN can reach 64.
+typedef uint64_t hf_col_mask_t;
+
+/// Older name of hf_thr_mask_t (a thruster mask), kept for code written against it.
+typedef hf_thr_mask_t hf_mask_t;
 
 /// Human-readable name of a status code (static string, never NULL).
 const char *hf_status_str(hf_status_t st);

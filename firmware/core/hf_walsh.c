@@ -493,7 +493,7 @@ static bool solve_in_place(hf_real_t a[HF_WALSH_MAX_N][HF_WALSH_MAX_N],
     return true;
 }
 
-/* NULLSPACE precomputation (seed eq. 14-16, generalised). With A = W_N[:,F]^T (|F| x m,
+/* NULLSPACE precomputation ([ROV-Walsh] eq. 14-16, generalised). With A = W_N[:,F]^T (|F| x m,
  * entries +-1), the minimum-norm lambda with W_N[:,F]^T lambda = -f*_F is
  *     lambda = -A^T (A A^T)^-1 f*_F,
  * so f = f* + W_N^T lambda = f* + E f*_F with E = -W_N^T A^T (A A^T)^-1 (n x |F|). E rows of the
@@ -624,13 +624,13 @@ static void build_fallback(hf_walsh_t *self)
     }
 }
 
-hf_status_t hf_walsh_set_failed(hf_walsh_t *self, hf_mask_t failed)
+hf_status_t hf_walsh_set_failed(hf_walsh_t *self, hf_col_mask_t failed)
 {
     if (self == NULL || self->n == 0U) {
         return HF_E_ARG;
     }
     const uint32_t n = self->n;
-    if (n < 32U && (failed >> n) != 0U) {
+    if (n < 64U && (failed >> n) != 0U) {
         return HF_E_ARG;
     }
     self->failed = failed;
@@ -839,7 +839,7 @@ void hf_walsh_step(hf_walsh_t *self, const hf_real_t *tau, hf_walsh_output_t *ou
         out->status = HF_E_ARG;
         return;
     }
-    hf_mask_t sat = 0;
+    uint32_t sat = 0; /* n <= HF_WALSH_MAX_N <= 32: a 32-bit accumulator */
     if (self->sat_mode == HF_WALSH_SAT_SCALE) {
         /* The largest s in [0, 1] with every s f_i within its limits: tau direction kept. */
         hf_real_t s = HF_R(1.0);
@@ -847,10 +847,10 @@ void hf_walsh_step(hf_walsh_t *self, const hf_real_t *tau, hf_walsh_output_t *ou
             const hf_real_t fi = out->f_N[i];
             if (fi > self->max_fwd_N[i]) {
                 s = hf_min(s, self->max_fwd_N[i] / fi);
-                sat |= (hf_mask_t)1U << i;
+                sat |= 1U << i;
             } else if (fi < -self->max_rev_N[i]) {
                 s = hf_min(s, self->max_rev_N[i] / -fi);
-                sat |= (hf_mask_t)1U << i;
+                sat |= 1U << i;
             }
         }
         if (sat != 0U) {
@@ -865,10 +865,10 @@ void hf_walsh_step(hf_walsh_t *self, const hf_real_t *tau, hf_walsh_output_t *ou
         const hf_real_t fi = out->f_N[i];
         if (fi > self->max_fwd_N[i]) {
             out->f_N[i] = self->max_fwd_N[i];
-            sat |= (hf_mask_t)1U << i;
+            sat |= 1U << i;
         } else if (fi < -self->max_rev_N[i]) {
             out->f_N[i] = -self->max_rev_N[i];
-            sat |= (hf_mask_t)1U << i;
+            sat |= 1U << i;
         }
     }
     out->saturated = sat;
@@ -994,7 +994,7 @@ void hf_walsh_step_q31(hf_walsh_t *self, const q31_t *tau_q, hf_walsh_q31_output
     }
     int64_t v[HF_WALSH_MAX_N];
     alloc_q31_core(self, tau_q, v);
-    hf_mask_t sat = 0;
+    uint32_t sat = 0; /* n <= HF_WALSH_MAX_N <= 32: a 32-bit accumulator */
     for (uint32_t i = 0; i < n; ++i) {
         /* Clamp the unsaturated value, so that hitting the Q31 range (the full scale) is
          * reported like hitting a thruster limit. */
@@ -1002,7 +1002,7 @@ void hf_walsh_step_q31(hf_walsh_t *self, const q31_t *tau_q, hf_walsh_q31_output
         const int64_t lo = -(int64_t)fx->lim_rev[i];
         const int64_t hi = (int64_t)fx->lim_fwd[i];
         if (wide > hi || wide < lo) {
-            sat |= (hf_mask_t)1U << i;
+            sat |= 1U << i;
         }
         out->f[i] = (q31_t)(wide > hi ? hi : (wide < lo ? lo : wide));
     }

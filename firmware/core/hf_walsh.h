@@ -1,16 +1,16 @@
 /// @file hf_walsh.h
-/// Walsh-matrix thrust allocation (seed 000_af99adb4a2359326, "Ukwial"; docs/walsh.md and
-/// /work/shared/design/walsh-allocation.md restate the equations the paper lost).
+/// Walsh-matrix thrust allocation ([ROV-Walsh], the "Ukwial" ROV; docs/walsh.md restates the
+/// equations the paper lost).
 ///
 /// For a layout whose d x n configuration matrix factors as T = Q W' (Q = diag(q_j), W' = d
 /// distinct rows of the sequency-ordered n x n Walsh matrix W, n = 2^p), the minimum-norm
 /// allocation is
 ///
-///     f* = T^+ tau = (1/n) W'^T Q^-1 tau                                     (seed eq. 13)
+///     f* = T^+ tau = (1/n) W'^T Q^-1 tau                                     ([ROV-Walsh] eq. 13)
 ///
 /// computed here as d scalings u_j = tau_j / (n q_j) followed by one fast Walsh-Hadamard
 /// transform (n log2 n additions/subtractions, no multiplies). Failed thrusters are handled in
-/// the null space N of T (the Walsh rows T does not use, seed eq. 14-16, generalised):
+/// the null space N of T (the Walsh rows T does not use, [ROV-Walsh] eq. 14-16, generalised):
 ///
 ///     f = f* + W_N^T lambda,   W_N[:,F]^T lambda = -f*_F   (minimum-norm lambda)
 ///
@@ -20,7 +20,9 @@
 /// switches to a prioritised least-squares fallback and says so in every output.
 ///
 /// Units: tau rows are in the units of the rows of T (N, N, N m for the horizontal plane);
-/// thrusts f in N. Thruster (column) i of T is bit i of every mask here.
+/// thrusts f in N. Walsh thruster i is column i of T and bit i of every mask here: the masks are
+/// column masks (hf_col_mask_t). Used through hf_alloc.h, a vessel's thruster readiness is
+/// converted to columns there (hf_cfgmat_columns_of).
 ///
 /// Usage:
 ///     hf_walsh_config_t cfg;  hf_walsh_config_default(&cfg, 4, 3);  fill cfg.t, limits
@@ -107,7 +109,7 @@ typedef struct {
     hf_real_t f_N[HF_WALSH_MAX_N];          ///< thrust commands, N; [0, n) valid, always finite
                                             ///< and within [-max_rev, max_fwd]; failed = 0.0
     hf_real_t tau_achieved[HF_WALSH_MAX_D]; ///< T f_N (after limits), units of T's rows
-    hf_mask_t saturated;                    ///< bit i: thrust i exceeded its limit (CLAMP:
+    hf_col_mask_t saturated;                ///< bit i: thrust i exceeded its limit (CLAMP:
                                             ///< clamped; SCALE: before scaling)
     hf_real_t scale;                        ///< SAT_SCALE: factor applied (1 = none); CLAMP: 1
     /// HF_OK; HF_E_UNDERACTUATED when the fallback is in use (tau_achieved is the prioritised
@@ -120,7 +122,7 @@ typedef struct {
 typedef struct {
     q31_t f[HF_WALSH_MAX_N];            ///< thrusts, Q31 of fixed.f_full_N; within limits
     q31_t tau_achieved[HF_WALSH_MAX_D]; ///< achieved tau, Q31 of fixed.cap[j] per axis
-    hf_mask_t saturated;                ///< bit i: thrust i was clamped
+    hf_col_mask_t saturated;            ///< bit i: thrust i was clamped
     /// HF_OK; HF_E_UNDERACTUATED as in hf_walsh_output_t. When the failure set is one the
     /// fixed path does not implement (see hf_walsh_q31_supported) the step uses the real path
     /// and converts, so the result is still right; used_real is then true.
@@ -182,7 +184,7 @@ typedef struct {
     hf_walsh_sat_mode_t sat_mode;
 
     hf_walsh_mode_t mode; ///< read-only: current mode
-    hf_mask_t failed;     ///< read-only: current failure set
+    hf_col_mask_t failed; ///< read-only: current failure set (bit i = column i)
     uint32_t n_failed;
     uint8_t failed_idx[HF_WALSH_MAX_N];
     /// NULLSPACE: f = f* + E f*_F, E = -W_N^T A^T (A A^T)^-1 with A = W_N[:,F]^T (n x |F|);
@@ -237,7 +239,8 @@ hf_status_t hf_walsh_init_cfgmat(hf_walsh_t *self, const hf_cfgmat_t *cm, const 
 /// Back to all thrusters working; counters cleared. Keeps the configuration.
 void hf_walsh_reset(hf_walsh_t *self);
 
-/// Set readiness: `failed` is the set of failed thrusters (bit i = column i). Precomputes the
+/// Set readiness: `failed` is the set of failed Walsh thrusters, a column mask (bit i = column i
+/// of T; from a vessel's thruster mask by hf_cfgmat_columns_of). Precomputes the
 /// per-tick matrices for this set (cost O(n^3) worst case; call it only when the set
 /// changes, not every tick).
 /// Returns HF_OK when T restricted to the working thrusters keeps full rank d (mode
@@ -245,7 +248,7 @@ void hf_walsh_reset(hf_walsh_t *self);
 /// (|F| > n-d, or W_N[:,F] singular): mode FALLBACK, the allocator stays usable and every
 /// output reports HF_E_UNDERACTUATED; HF_E_ARG for NULL, an uninitialised allocator or bits
 /// >= n (state unchanged).
-hf_status_t hf_walsh_set_failed(hf_walsh_t *self, hf_mask_t failed);
+hf_status_t hf_walsh_set_failed(hf_walsh_t *self, hf_col_mask_t failed);
 
 /// Eq. 13 only, all thrusters assumed working (ignores the failure set): f = (1/n) W'^T Q^-1
 /// tau. tau[d] in, f[n] out. d multiplies + n log2 n additions (specialised straight-line

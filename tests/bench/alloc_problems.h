@@ -6,7 +6,7 @@
 ///  - ROV X layout ([ROV-Walsh], "Ukwial"): thrusters at (0.5, 0.25), (0.5, -0.25), (-0.5, -0.25),
 ///    (-0.5, 0.25) m pushing along +45, -45, -135, +135 deg, 750 N each way; 64 pseudo-random
 ///    demands tau (X, Y within +-1000 N, N within +-150 N m). "Failed" = thruster index 2 (the
-///    seed's thruster 3).
+///    paper's thruster 3).
 ///  - Shuttle tanker ([DP-tanker]; values of config/vessels/shuttle_tanker.toml): No.1 tunnel
 ///    x=122 m, No.2 tunnel x=116 m (300 kN), No.3 azimuth x=108 m (350 kN), No.4 azimuth
 ///    x=-118 m (350 kN), No.5 tunnel x=-126 m (250 kN), No.6 main propeller with rudder x=-135 m

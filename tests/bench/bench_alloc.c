@@ -19,13 +19,21 @@
 ///      The GSL rows of the constrained classes are information only (GSL does not solve them).
 ///  minpower.<type>.free.eq                      hf_minpower_solve_eq, the bare closed form
 ///      (informative ratio against the GSL baseline).
+///  alloc.<type>.<tanker_free|rov>.<direct|facade>  one allocation and thruster mapping, as the
+///      controller tick makes it: .direct calls the method and hf_thrmap_step itself (what the
+///      controller did before hf_alloc.h), .facade calls hf_alloc_step. The check: both give the
+///      same f and commands bit for bit; the ratio facade/direct is the facade's own cost.
 #include <math.h>
 #include <stdio.h>
 
+#include <string.h>
+
 #include "alloc_problems.h"
+#include "hf_alloc.h"
 #include "hf_bench.h"
 #include "hf_fixed.h"
 #include "hf_minpower.h"
+#include "hf_test_vessels.h"
 #include "hf_walsh.h"
 
 #if HF_REAL_IS_FLOAT
@@ -76,7 +84,7 @@ static int walsh_setup(void *vctx)
     if (hf_walsh_init(&c->w, &cfg) != HF_OK) {
         return -1;
     }
-    if (c->failed < 4 && hf_walsh_set_failed(&c->w, (hf_mask_t)1u << c->failed) != HF_OK) {
+    if (c->failed < 4 && hf_walsh_set_failed(&c->w, (hf_col_mask_t)1u << c->failed) != HF_OK) {
         return -1;
     }
     if (hf_bp_rov_pinv(&rov, c->failed, c->p) != 0) {
@@ -242,7 +250,7 @@ static mp_ctx_t mk_rudder = {.cls = HF_BP_RUDDER};
 static mp_ctx_t mk_sat = {.cls = HF_BP_SATURATED};
 
 /// All six thrusters ready.
-#define MP_READY ((hf_mask_t)0x3Fu)
+#define MP_READY ((hf_thr_mask_t)0x3Fu)
 
 static int mp_setup(void *vctx)
 {
@@ -351,6 +359,141 @@ static int mp_eq_check(void *vctx, char *note, size_t cap)
     return mp_check_impl(vctx, 1, note, cap);
 }
 
+// ---- the facade (hf_alloc.h) against calling the method and the mapping directly ------------
+
+typedef struct {
+    int rov;               ///< 0: tanker (minimum power, free demands), 1: ROV (Walsh)
+    hf_vessel_t vessel;    ///< the vessel
+    hf_cfgmat_t cm;        ///< its T (Walsh columns)
+    hf_alloc_t a;          ///< the facade
+    hf_alloc_output_t out; ///< its output
+    /* direct path: the method's own state and the mapping */
+    hf_walsh_t w;
+    hf_walsh_output_t wo;
+    hf_minpower_t m;
+    hf_minpower_output_t mo;
+    hf_thrmap_t map;
+    hf_real_t f[HF_MAX_GEN];
+    hf_thrmap_output_t thr;
+    hf_thr_mask_t ready;
+} fa_ctx_t;
+
+static fa_ctx_t fa_tanker = {.rov = 0};
+static fa_ctx_t fa_rov = {.rov = 1};
+
+static const hf_real_t *fa_tau(const fa_ctx_t *c, uint32_t i)
+{
+    return c->rov ? rov.tau_r[i % HF_BP_ROV_NTAU] : tanker.tau_r[HF_BP_FREE][i % HF_BP_TANKER_NTAU];
+}
+
+static int fa_setup(void *vctx)
+{
+    fa_ctx_t *c = vctx;
+    if (!rov_ready) {
+        hf_bp_rov_init(&rov);
+        rov_ready = 1;
+    }
+    if (hf_bp_tanker_init(&tanker) != 0) {
+        return -1;
+    }
+    c->vessel = c->rov ? hf_test_rov() : tanker.vessel;
+    c->ready = (hf_thr_mask_t)((1u << c->vessel.n_thrusters) - 1u);
+    hf_alloc_config_t cfg;
+    hf_alloc_config_default(&cfg);
+    cfg.method = c->rov ? HF_ALLOC_WALSH : HF_ALLOC_MINPOWER;
+    if (hf_alloc_init(&c->a, &c->vessel, &cfg) != HF_OK ||
+        hf_cfgmat_build(&c->cm, &c->vessel) != HF_OK ||
+        hf_thrmap_init(&c->map, &c->vessel) != HF_OK) {
+        return -1;
+    }
+    if (c->rov) {
+        if (hf_walsh_init_cfgmat(&c->w, &c->cm, &c->vessel, NULL) != HF_OK) {
+            return -1;
+        }
+    } else if (hf_minpower_init(&c->m, &c->vessel, NULL) != HF_OK) {
+        return -1;
+    }
+    return 0;
+}
+
+/// The direct path, as hf_controller.c allocated before the facade: the method's step, f copied
+/// into a HF_MAX_GEN array, hf_thrmap_step, thrusters not ready zeroed.
+static void fa_direct(fa_ctx_t *c, uint32_t i)
+{
+    const hf_real_t *tau = fa_tau(c, i);
+    if (c->rov) {
+        hf_walsh_step(&c->w, tau, &c->wo);
+        for (uint32_t j = 0; j < HF_MAX_GEN; ++j) {
+            c->f[j] = j < c->w.n ? c->wo.f_N[j] : HF_R(0.0);
+        }
+    } else {
+        hf_minpower_step(&c->m, tau, c->ready, &c->mo);
+        for (uint32_t j = 0; j < HF_MAX_GEN; ++j) {
+            c->f[j] = j < c->mo.m ? c->mo.f[j] : HF_R(0.0);
+        }
+    }
+    hf_thrmap_step(&c->map, c->f, NULL, &c->thr);
+    for (uint32_t k = 0; k < c->vessel.n_thrusters; ++k) {
+        if (((c->ready >> k) & 1u) == 0u) {
+            c->thr.cmd[k].thrust_N = HF_R(0.0);
+            c->thr.cmd[k].speed_rps = HF_R(0.0);
+        }
+    }
+}
+
+static void fa_facade(fa_ctx_t *c, uint32_t i)
+{
+    const hf_real_t *tau = fa_tau(c, i);
+    const hf_alloc_input_t in = {{tau[0], tau[1], tau[2]}, c->ready, NULL};
+    hf_alloc_step(&c->a, &in, &c->out);
+}
+
+static void fa_direct_run(void *vctx, uint32_t i)
+{
+    fa_ctx_t *c = vctx;
+    fa_direct(c, i);
+    hf_bench_consume((double)c->thr.cmd[0].thrust_N);
+}
+
+static void fa_facade_run(void *vctx, uint32_t i)
+{
+    fa_ctx_t *c = vctx;
+    fa_facade(c, i);
+    hf_bench_consume((double)c->out.thr.cmd[0].thrust_N);
+}
+
+/// Both paths on every demand: f, thrust, angle and speed bit for bit equal; and the facade's
+/// tau_achieved is T f within rounding (an independent product here).
+static int fa_check(void *vctx, char *note, size_t cap)
+{
+    fa_ctx_t *c = vctx;
+    const uint32_t n = c->rov ? HF_BP_ROV_NTAU : HF_BP_TANKER_NTAU;
+    int diff = 0;
+    double dtau = 0.0;
+    for (uint32_t k = 0; k < n; ++k) {
+        fa_direct(c, k);
+        fa_facade(c, k);
+        diff += memcmp(c->f, c->out.f, sizeof c->f) != 0;
+        for (uint32_t t = 0; t < c->vessel.n_thrusters; ++t) {
+            const hf_thr_cmd_t *a = &c->thr.cmd[t], *b = &c->out.thr.cmd[t];
+            diff += a->thrust_N != b->thrust_N || a->angle_rad != b->angle_rad ||
+                    a->speed_rps != b->speed_rps || a->flags != b->flags;
+        }
+        for (uint32_t r = 0; r < 3; ++r) {
+            double s = 0.0, scale = 1.0;
+            for (uint32_t j = 0; j < c->cm.m; ++j) {
+                s += (double)c->cm.t[r][j] * (double)c->out.f[j];
+                scale = fmax(scale, fabs((double)c->cm.t[r][j]) * fabs((double)c->out.f[j]));
+            }
+            dtau = fmax(dtau, fabs(s - (double)c->out.tau_achieved[r]) / scale);
+        }
+    }
+    snprintf(note, cap,
+             "facade vs direct: %d differing values over %u demands; rel|T f - tau_achieved| %.1e",
+             diff, (unsigned)n, dtau);
+    return diff == 0 && dtau <= (HF_REAL_IS_FLOAT ? 1e-5 : 1e-12) ? 0 : 1;
+}
+
 // ---- the table ---------------------------------------------------------------------------------
 
 // clang-format off
@@ -406,6 +549,16 @@ static const hf_bench_case_t cases[] = {
      mp_check,
      &mk_sat,
      {FASTER_IR("slsqp.tanker.saturated", 100.0), INFO1("gsl.wpinv.tanker.saturated")}},
+    {"alloc." R ".tanker_free.direct",
+     "tanker: hf_minpower_step + hf_thrmap_step called directly (the tick before hf_alloc.h)",
+     fa_setup, fa_direct_run, fa_check, &fa_tanker, INFO("minpower." R ".free")},
+    {"alloc." R ".tanker_free.facade", "tanker: the same through hf_alloc_step", fa_setup,
+     fa_facade_run, fa_check, &fa_tanker, INFO("alloc." R ".tanker_free.direct")},
+    {"alloc." R ".rov.direct",
+     "ROV: hf_walsh_step + hf_thrmap_step called directly (the tick before hf_alloc.h)", fa_setup,
+     fa_direct_run, fa_check, &fa_rov, INFO("walsh4." R ".step.healthy")},
+    {"alloc." R ".rov.facade", "ROV: the same through hf_alloc_step", fa_setup, fa_facade_run,
+     fa_check, &fa_rov, INFO("alloc." R ".rov.direct")},
 };
 
 HF_BENCH_MAIN(cases)

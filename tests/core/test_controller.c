@@ -183,23 +183,23 @@ static hf_controller_output_t run_tanker_dp(hf_controller_t *ctl, const hf_vesse
 static void test_controller__tanker_windowed_integral_removes_offset_at_its_rate(void **state)
 {
     (void)state;
-    /* Seed gains, no disturbance feed-forward: a 400 kN push from ahead. PD alone would
-     * leave F / kp = 7.84 m; the windowed integral removes it with the time constant
-     * kp T_I / K_I = 1e4 s (quasi-static: F_I' = (K_I/T_I) (F - F_I) / kp), so the mean
-     * offset over the second hour is 7.84 (1e4/3600)(e^-0.36 - e^-0.72) = 4.59 m. */
+    /* [DP-tanker] Table 2 gains, no disturbance feed-forward: a 400 kN push from ahead. PD alone
+     * would leave F / kp = 7.84 m; the windowed integral removes it with the time constant kp T_I /
+     * K_I = 1e4 s (quasi-static: F_I' = (K_I/T_I) (F - F_I) / kp), so the mean offset over the
+     * second hour is 7.84 (1e4/3600)(e^-0.36 - e^-0.72) = 4.59 m. */
     static hf_controller_t ctl;
     const hf_vessel_t v = hf_test_tanker();
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.1)), HF_OK);
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
-    assert_false(ctl.use_walsh);
+    assert_false((ctl.alloc.method == HF_ALLOC_WALSH));
     const double f_env[3] = {-4.0e5, 0.0, 0.0};
     double mean_e, max_e;
     const hf_controller_output_t o = run_tanker_dp(&ctl, &v, f_env, &mean_e, &max_e, 3600.0);
     const double tc = 5.1e4 * 100.0 / 5.1e2, e_pd = 4.0e5 / 5.1e4;
     const double expect = e_pd * tc / 3600.0 * (exp(-3600.0 / tc) - exp(-7200.0 / tc));
     const double fi_expect = 4.0e5 * (1.0 - exp(-7200.0 / tc));
-    printf("tanker DP, seed gains: BLS offset over the second hour mean %.2f m (first-order "
+    printf("tanker DP, [DP-tanker] gains: BLS offset over the second hour mean %.2f m (first-order "
            "prediction %.2f m), max %.2f m; F_I surge %.4g N (prediction %.4g N); bias "
            "estimate %.4g N\n",
            mean_e, expect, max_e, (double)o.st.f_i[0], fi_expect, (double)o.st.est.bias[0]);
@@ -233,16 +233,17 @@ static void test_controller__tanker_with_bias_feedforward_holds_bls(void **state
     assert_true(max_e < 1.5);
 }
 
-static const double seed_wp[6][4] = {{10, 10, 0, 2},   {10, 90, 90, 2}, {30, 90, 0, 4},
-                                     {30, 10, 270, 4}, {60, 10, 0, 3},  {60, 90, 90, 3}};
+/* The waypoints of the [ROV-Walsh] track (x m, y m, heading deg, depth m). */
+static const double paper_wp[6][4] = {{10, 10, 0, 2},   {10, 90, 90, 2}, {30, 90, 0, 4},
+                                      {30, 10, 270, 4}, {60, 10, 0, 3},  {60, 90, 90, 3}};
 
 /* Distance of point (x, y) from the polyline of the paper track. */
 static double track_dist(double x, double y)
 {
     double best = 1e9;
     for (int i = 0; i + 1 < 6; ++i) {
-        const double ax = seed_wp[i][0], ay = seed_wp[i][1];
-        const double bx = seed_wp[i + 1][0], by = seed_wp[i + 1][1];
+        const double ax = paper_wp[i][0], ay = paper_wp[i][1];
+        const double bx = paper_wp[i + 1][0], by = paper_wp[i + 1][1];
         const double dx = bx - ax, dy = by - ay;
         double u = ((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy);
         u = u < 0 ? 0 : (u > 1 ? 1 : u);
@@ -263,7 +264,7 @@ static void run_rov_track(hf_mask_t ready, const char *label)
         cfg.ekf.meas_std[j] = (hf_real_t)(j < 2 ? 0.05 : 0.2 * DEG);
     }
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
-    assert_true(ctl.use_walsh);
+    assert_true((ctl.alloc.method == HF_ALLOC_WALSH));
     rng_s = 77;
     /* 0.3 m/s current from 135 deg (flowing towards 315 deg), slightly buoyant (-20 N). */
     const double cur[2] = {-0.3 * cos(135.0 * DEG), -0.3 * sin(135.0 * DEG)};
@@ -278,10 +279,10 @@ static void run_rov_track(hf_mask_t ready, const char *label)
                 ready};
     hf_waypoint_t wp[6];
     for (int i = 0; i < 6; ++i) {
-        wp[i].x_m = (hf_real_t)seed_wp[i][0];
-        wp[i].y_m = (hf_real_t)seed_wp[i][1];
-        wp[i].psi_rad = (hf_real_t)(seed_wp[i][2] * DEG);
-        wp[i].z_m = (hf_real_t)seed_wp[i][3];
+        wp[i].x_m = (hf_real_t)paper_wp[i][0];
+        wp[i].y_m = (hf_real_t)paper_wp[i][1];
+        wp[i].psi_rad = (hf_real_t)(paper_wp[i][2] * DEG);
+        wp[i].z_m = (hf_real_t)paper_wp[i][3];
     }
     assert_int_equal(hf_controller_set_track(&ctl, wp, 6), HF_OK);
     hf_controller_output_t o;
@@ -329,13 +330,13 @@ static void run_rov_track(hf_mask_t ready, const char *label)
     assert_true(max_zerr_hold < 0.1);
 }
 
-static void test_controller__rov_tracks_seed_waypoints_with_depth(void **state)
+static void test_controller__rov_tracks_paper_waypoints_with_depth(void **state)
 {
     (void)state;
     run_rov_track(0x3F, "all thrusters");
 }
 
-static void test_controller__rov_tracks_seed_waypoints_thruster_3_failed(void **state)
+static void test_controller__rov_tracks_paper_waypoints_thruster_3_failed(void **state)
 {
     (void)state;
     run_rov_track(0x3F & ~(1U << 2), "thruster 3 failed");
@@ -694,7 +695,7 @@ static void test_controller__init_rejects_bad_setups(void **state)
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_E_NOT_WALSH);
     v.alloc_method = HF_ALLOC_AUTO;
     assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
-    assert_false(ctl.use_walsh);
+    assert_false((ctl.alloc.method == HF_ALLOC_WALSH));
     /* AUTO on the ROV's X layout picks Walsh; its status says so. */
     {
         hf_vessel_t r = hf_test_rov();
@@ -702,7 +703,7 @@ static void test_controller__init_rejects_bad_setups(void **state)
         r.alloc_method = HF_ALLOC_AUTO;
         assert_int_equal(hf_controller_config_default(&rc, &r, HF_R(0.05)), HF_OK);
         assert_int_equal(hf_controller_init(&ctl, &r, &rc), HF_OK);
-        assert_true(ctl.use_walsh);
+        assert_true((ctl.alloc.method == HF_ALLOC_WALSH));
         hf_controller_input_t ri;
         memset(&ri, 0, sizeof ri);
         ri.z_valid = true;
@@ -732,8 +733,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_controller__tanker_windowed_integral_removes_offset_at_its_rate),
         cmocka_unit_test(test_controller__tanker_with_bias_feedforward_holds_bls),
-        cmocka_unit_test(test_controller__rov_tracks_seed_waypoints_with_depth),
-        cmocka_unit_test(test_controller__rov_tracks_seed_waypoints_thruster_3_failed),
+        cmocka_unit_test(test_controller__rov_tracks_paper_waypoints_with_depth),
+        cmocka_unit_test(test_controller__rov_tracks_paper_waypoints_thruster_3_failed),
         cmocka_unit_test(test_controller__failed_thrusters_excluded_in_the_same_tick),
         cmocka_unit_test(test_controller__saturation_holds_the_integral),
         cmocka_unit_test(test_controller__deterministic_bit_for_bit),

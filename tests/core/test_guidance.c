@@ -95,7 +95,8 @@ static void test_guidance__dp_jump_is_rate_limited_without_thrust_spike(void **s
         assert_true(fabs((double)out.eta_d_dot[2]) <= 0.3 * DEG + EPS);
         assert_true(fabs(au) <= 0.01 + EPS && fabs(av) <= 0.005 + EPS);
         assert_true(fabs((double)out.eta_d_ddot[2]) <= 0.01 * DEG + EPS);
-        /* The PD demand (seed gains) on a vessel at rest changes by little per tick. */
+        /* The PD demand ([DP-tanker] Table 2 gains) on a vessel at rest changes by little per tick.
+         */
         for (int j = 0; j < 3; ++j) {
             const double dtau =
                 (double)v.gains.kp[j] * fabs((double)out.eta_d[j] - (double)prev.eta_d[j]);
@@ -145,20 +146,20 @@ static void test_guidance__dp_heading_takes_the_short_way_across_pi(void **state
 }
 
 /* The [ROV-Walsh] track (m, m, deg), 2 m deep, with depth changes on two legs. */
-static const double seed_wp[6][4] = {{10, 10, 0, 2},   {10, 90, 90, 2}, {30, 90, 0, 5},
-                                     {30, 10, 270, 5}, {60, 10, 0, 3},  {60, 90, 90, 3}};
+static const double paper_wp[6][4] = {{10, 10, 0, 2},   {10, 90, 90, 2}, {30, 90, 0, 5},
+                                      {30, 10, 270, 5}, {60, 10, 0, 3},  {60, 90, 90, 3}};
 
-static void load_seed_track(hf_waypoint_t wp[6])
+static void load_paper_track(hf_waypoint_t wp[6])
 {
     for (int i = 0; i < 6; ++i) {
-        wp[i].x_m = (hf_real_t)seed_wp[i][0];
-        wp[i].y_m = (hf_real_t)seed_wp[i][1];
-        wp[i].psi_rad = (hf_real_t)(seed_wp[i][2] * DEG);
-        wp[i].z_m = (hf_real_t)seed_wp[i][3];
+        wp[i].x_m = (hf_real_t)paper_wp[i][0];
+        wp[i].y_m = (hf_real_t)paper_wp[i][1];
+        wp[i].psi_rad = (hf_real_t)(paper_wp[i][2] * DEG);
+        wp[i].z_m = (hf_real_t)paper_wp[i][3];
     }
 }
 
-static void test_guidance__rov_seed_track_passes_waypoints_within_limits(void **state)
+static void test_guidance__rov_paper_track_passes_waypoints_within_limits(void **state)
 {
     (void)state;
     const hf_vessel_t v = rov();
@@ -169,7 +170,7 @@ static void test_guidance__rov_seed_track_passes_waypoints_within_limits(void **
     const hf_real_t eta0[3] = {HF_R(10.0), HF_R(10.0), HF_R(0.0)};
     hf_guid_reset(&g, eta0, HF_R(0.0));
     hf_waypoint_t wp[6];
-    load_seed_track(wp);
+    load_paper_track(wp);
     assert_int_equal(hf_guid_set_track(&g, wp, 6), HF_OK);
     /* A perfect follower: the vessel is where the reference is. */
     hf_guid_input_t in = {{eta0[0], eta0[1], eta0[2]}, HF_R(0.0)};
@@ -186,7 +187,7 @@ static void test_guidance__rov_seed_track_passes_waypoints_within_limits(void **
         if (out.phase == HF_GUID_TRANSIT) {
             /* Heading constant on a leg (bit for bit): the leg's waypoint heading, as the
              * turn's reference model left it (within its 1e-3 rad settling bound). */
-            const double psi_leg = seed_wp[out.leg][2] * DEG;
+            const double psi_leg = paper_wp[out.leg][2] * DEG;
             if (leg_psi_leg != (int)out.leg) {
                 leg_psi = (double)out.eta_d[2];
                 leg_psi_leg = (int)out.leg;
@@ -202,13 +203,13 @@ static void test_guidance__rov_seed_track_passes_waypoints_within_limits(void **
         assert_true(fabs(bu) <= 1.0 + EPS && fabs(bv) <= 0.5 + EPS);
         assert_true(fabs((double)out.z_d_dot) <= 0.3 + EPS);
         for (int i = 0; i < 6; ++i) {
-            min_dist[i] = fmin(min_dist[i], hypot((double)out.eta_d[0] - seed_wp[i][0],
-                                                  (double)out.eta_d[1] - seed_wp[i][1]));
+            min_dist[i] = fmin(min_dist[i], hypot((double)out.eta_d[0] - paper_wp[i][0],
+                                                  (double)out.eta_d[1] - paper_wp[i][1]));
         }
         if (out.leg != last_leg) {
             ++legs_seen;
             /* Leaving waypoint last_leg: it was reached, at its heading and depth. */
-            const double dpsi = (double)out.eta_d[2] - seed_wp[last_leg][2] * DEG;
+            const double dpsi = (double)out.eta_d[2] - paper_wp[last_leg][2] * DEG;
             assert_true(fabs(atan2(sin(dpsi), cos(dpsi))) < 2e-3);
             last_leg = out.leg;
         }
@@ -351,7 +352,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_guidance__dp_jump_is_rate_limited_without_thrust_spike),
         cmocka_unit_test(test_guidance__dp_heading_takes_the_short_way_across_pi),
-        cmocka_unit_test(test_guidance__rov_seed_track_passes_waypoints_within_limits),
+        cmocka_unit_test(test_guidance__rov_paper_track_passes_waypoints_within_limits),
         cmocka_unit_test(test_guidance__crabwise_leg_runs_at_the_sway_limit),
         cmocka_unit_test(test_guidance__track_waits_for_a_lagging_vessel),
         cmocka_unit_test(test_guidance__rejects_bad_input),

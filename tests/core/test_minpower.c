@@ -306,11 +306,11 @@ static void test_minpower__power_group_failure_matches_reduced_kkt(void **state)
 
 /* ---- rudder ------------------------------------------------------------------------------ */
 
-static void test_minpower__rudder_free_variant_is_optimal_and_beats_seed_procedure(void **state)
+static void test_minpower__rudder_free_variant_is_optimal_and_beats_paper_procedure(void **state)
 {
     (void)state;
     hf_vessel_t v;
-    hf_minpower_t seed;
+    hf_minpower_t paper;
     hf_minpower_t freev;
     hf_minpower_config_t cs;
     hf_minpower_config_t cf;
@@ -319,19 +319,19 @@ static void test_minpower__rudder_free_variant_is_optimal_and_beats_seed_procedu
     tanker(&v);
     hf_minpower_config_default(&cs);
     hf_minpower_config_default(&cf);
-    cs.rudder_mode = HF_MP_RUDDER_SEED;
+    cs.rudder_mode = HF_MP_RUDDER_PAPER;
     cf.rudder_mode = HF_MP_RUDDER_FREE;
-    assert_int_equal(hf_minpower_init(&seed, &v, &cs), HF_OK);
+    assert_int_equal(hf_minpower_init(&paper, &v, &cs), HF_OK);
     assert_int_equal(hf_minpower_init(&freev, &v, &cf), HF_OK);
     double sum_s = 0.0;
     double sum_f = 0.0;
     double worst_f = 0.0;
     double worst_s = 0.0;
-    printf("  case   cost_opt(SLSQP)  seed/opt   free/opt\n");
+    printf("  case   cost_opt(SLSQP)  paper/opt   free/opt\n");
     for (uint32_t k = 0; k < MPREF_NRUD; ++k) {
         hf_real_t tau[3];
         set_tau(tau, mpref_rud_tau[k]);
-        hf_minpower_step(&seed, tau, 0x3FU, &os);
+        hf_minpower_step(&paper, tau, 0x3FU, &os);
         hf_minpower_step(&freev, tau, 0x3FU, &of);
         const double opt = mpref_rud_opt_cost[k];
         const double rs = (double)os.cost / opt;
@@ -349,23 +349,23 @@ static void test_minpower__rudder_free_variant_is_optimal_and_beats_seed_procedu
         assert_true((of.flags & HF_MP_FLAG_INFEASIBLE) == 0U);
         assert_true((os.flags & HF_MP_FLAG_INFEASIBLE) == 0U);
         assert_true(residual(&freev, of.f, tau) < TOL_TAU);
-        assert_true(residual(&seed, os.f, tau) < TOL_TAU);
+        assert_true(residual(&paper, os.f, tau) < TOL_TAU);
         char why[96];
         assert_true(limits_ok(&v, &freev.T, of.f, 0x3FU, why, sizeof why));
-        assert_true(limits_ok(&v, &seed.T, os.f, 0x3FU, why, sizeof why));
+        assert_true(limits_ok(&v, &paper.T, os.f, 0x3FU, why, sizeof why));
         /* The free variant within 1 % of the true constrained optimum (and not below it). */
         assert_true(rf <= 1.01);
         assert_true(rf >= 1.0 - 1e-6 - TOL_COST);
         /* The free variant never costs more than the paper procedure. */
         assert_true((double)of.cost <= (double)os.cost * (1.0 + TOL_COST));
-        /* The C seed procedure equals the independent numpy version of it. */
+        /* The C paper procedure equals the independent numpy version of it. */
         assert_true(fabs((double)os.cost - mpref_rud_seed_cost[k]) <=
                     TOL_COST * mpref_rud_seed_cost[k] + 1e-9);
         /* No.6 sits exactly on a rudder limit in the free variant. */
         const double a = atan2((double)of.f[8], (double)of.f[7]);
         assert_true(fabs(fabs(a) - (double)v.thr[5].angle_max_rad) < 1e-4);
     }
-    printf("  %d rudder-limited demands: mean cost/opt seed %.5f (worst %.5f), free %.7f "
+    printf("  %d rudder-limited demands: mean cost/opt paper %.5f (worst %.5f), free %.7f "
            "(worst %.7f)\n",
            MPREF_NRUD, sum_s / MPREF_NRUD, worst_s, sum_f / MPREF_NRUD, worst_f);
     assert_true(sum_s > sum_f); /* the paper procedure is measurably worse on average */
@@ -907,7 +907,7 @@ int main(void)
         cmocka_unit_test(test_minpower__closed_form_equals_full_kkt_fig2),
         cmocka_unit_test(test_minpower__step_equals_kkt_when_no_limit_is_active),
         cmocka_unit_test(test_minpower__power_group_failure_matches_reduced_kkt),
-        cmocka_unit_test(test_minpower__rudder_free_variant_is_optimal_and_beats_seed_procedure),
+        cmocka_unit_test(test_minpower__rudder_free_variant_is_optimal_and_beats_paper_procedure),
         cmocka_unit_test(test_minpower__astern_thrust_only_along_minus_x),
         cmocka_unit_test(test_minpower__feasible_demands_are_met_and_infeasible_flagged),
         cmocka_unit_test(test_minpower__infeasible_demand_keeps_yaw_then_sway),

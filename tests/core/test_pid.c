@@ -10,6 +10,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "hf_math.h"
 #include "hf_pid.h"
@@ -316,13 +317,17 @@ static void test_pid__cp_error_rotates_into_body_and_wraps_heading(void **state)
     /* Vessel at (10, 20) heading 90 deg, control point 120 m ahead: the BLS is at (10, 140).
      * Desired BLS at (12, 141), heading -179 deg: earth error (2, 1) -> body (1, -2). */
     const hf_real_t pi2 = HF_PI / HF_R(2.0);
-    const hf_real_t eta_d[3] = {HF_R(12.0), HF_R(141.0), HF_R(-179.0) * HF_PI / HF_R(180.0)};
-    const hf_real_t eta_d_dot[3] = {HF_R(0.0), HF_R(0.1), HF_R(0.0)};
-    const hf_real_t eta[3] = {HF_R(10.0), HF_R(20.0), pi2};
-    const hf_real_t nu[3] = {HF_R(0.0), HF_R(0.0), HF_R(0.001)};
-    const hf_real_t cp[2] = {HF_R(120.0), HF_R(0.0)};
-    hf_real_t e[3], ed[3];
-    hf_pid_cp_error(eta_d, eta_d_dot, eta, nu, cp, e, ed);
+    const hf_pid_cp_input_t in = {{HF_R(12.0), HF_R(141.0), HF_R(-179.0) * HF_PI / HF_R(180.0)},
+                                  {HF_R(0.0), HF_R(0.1), HF_R(0.0)},
+                                  {HF_R(10.0), HF_R(20.0), pi2},
+                                  {HF_R(0.0), HF_R(0.0), HF_R(0.001)},
+                                  {HF_R(120.0), HF_R(0.0)}};
+    hf_pid_input_t pi;
+    memset(&pi, 0, sizeof pi);
+    pi.sat_dir[0] = 1; /* left alone */
+    hf_pid_cp_error(&in, &pi);
+    assert_int_equal(pi.sat_dir[0], 1);
+    const hf_real_t *e = pi.e, *ed = pi.e_dot;
     const double tol = HF_REAL_IS_FLOAT ? 1e-4 : 1e-12;
     assert_true(fabs((double)e[0] - 1.0) < tol * 200.0);
     assert_true(fabs((double)e[1] + 2.0) < tol * 200.0);

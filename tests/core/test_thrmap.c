@@ -89,7 +89,7 @@ static void test_thrmap__azimuth_reverses_instead_of_180_deg_slew(void **state)
     assert_true((c.flags & HF_TM_FLAG_REVERSED) != 0U);
     assert_true(fabs((double)c.angle_rad + 60 * DEG) < 1e-5);
     assert_true(c.thrust_N < HF_R(0.0));
-    /* 80 deg away: no reversal, angle = atan2 (seed eq. 18). */
+    /* 80 deg away: no reversal, angle = atan2 ([DP-tanker] eq. 18). */
     hf_thrmap_one(&v.thr[3], (hf_real_t)(1.0e5 * cos(80 * DEG)), (hf_real_t)(1.0e5 * sin(80 * DEG)),
                   HF_R(0.0), &c);
     assert_true((c.flags & HF_TM_FLAG_REVERSED) == 0U);
