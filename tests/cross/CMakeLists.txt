@@ -34,3 +34,11 @@ add_test(NAME test_cross_udpm__host_publisher_to_aarch64_subscriber
                  --echo $<TARGET_FILE:hf_cross_lcm_echo> --emulator "${hf_cross_emu}")
 set_tests_properties(test_cross_udpm__host_publisher_to_aarch64_subscriber PROPERTIES
                      ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}" SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The deployment stage (cmake --install) is self-contained: docs/vehicle-computer.md.
+add_test(NAME test_cross_install__stage_runs_without_the_build_tree
+         COMMAND ${HF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cross_install.py
+                 --build ${CMAKE_BINARY_DIR} --cmake ${CMAKE_COMMAND} --src ${PROJECT_SOURCE_DIR}
+                 --expect-controller $<TARGET_EXISTS:hf-controller> --emulator "${hf_cross_emu}")
+set_tests_properties(test_cross_install__stage_runs_without_the_build_tree PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 300)

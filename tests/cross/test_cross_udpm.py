@@ -58,6 +58,9 @@ def main():
     if rc is not None:
         return rc
 
+    if not os.path.isfile(args.echo):
+        print(f"FAIL echo program {args.echo} does not exist (build it first)")
+        return 1
     import lcm
     sys.path.insert(0, HERE)
     import gen_cross_ref as ref
@@ -80,8 +83,13 @@ def main():
     print("$ " + " ".join(argv))
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     lines = queue.Queue()
-    threading.Thread(target=lambda: [lines.put(l.rstrip("\n")) for l in proc.stdout] and None,
-                     daemon=True).start()
+
+    def reader():
+        for l in proc.stdout:
+            lines.put(l.rstrip("\n"))
+        lines.put(None)  # end of output: the program exited
+
+    threading.Thread(target=reader, daemon=True).start()
     out = []
     try:
         first = lines.get(timeout=READY_WAIT_S)
@@ -107,7 +115,9 @@ def main():
             break
         lc.handle_timeout(100)
     while not lines.empty():
-        out.append(lines.get())
+        l = lines.get()
+        if l is not None:
+            out.append(l)
     err = proc.stderr.read()
     for l in out[1:] + err.splitlines():
         print("  | " + str(l))
