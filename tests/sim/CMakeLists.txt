@@ -12,7 +12,7 @@ set_tests_properties(test_sim__statistics PROPERTIES TIMEOUT 120)
 # pipeline case runs two short scenarios in parallel network namespaces against the stub
 # controller (tests/sim/stub_controller.py), so it needs hf-plant and the Python types.
 if(TARGET hf-plant AND HF_LCM_PYTHON_DIR)
-  foreach(case checks elf cli pipeline)
+  foreach(case checks recorder elf cli pipeline)
     add_test(NAME test_sim__tool_${case}
              COMMAND ${HF_PYTHON} ${here}/test_sim_tool.py ${case} ${CMAKE_BINARY_DIR})
     set_tests_properties(test_sim__tool_${case} PROPERTIES
@@ -25,7 +25,11 @@ endif()
 # test budget (the whole set under ~8 min on 2 cores): HF_SIM_TEST_TANKER_S simulated seconds
 # with the statistics over [warm-up, end); the full 1 h + 3 h runs are tools/sim's default
 # and tools/demo --all. The ROV runs are the scenarios' full 1500 s.
-if(TARGET hf-plant AND TARGET hf-controller AND HF_LCM_PYTHON_DIR)
+# hf-controller itself is defined at the end of the top-level directory (deferred, it needs the
+# LCM bridge), so the test asks for its sources and the LCM types, as tests/controller_app does;
+# tools/sim finds it in ${CMAKE_BINARY_DIR}/firmware/app.
+if(TARGET hf-plant AND TARGET hf_lcm_c AND HF_LCM_PYTHON_DIR
+   AND EXISTS ${PROJECT_SOURCE_DIR}/firmware/app/hf_controller_main.c)
   set(HF_SIM_TEST_TANKER_S 5400 CACHE STRING "simulated seconds of each closed-loop tanker test")
   set(HF_SIM_TEST_WARMUP_S 1800 CACHE STRING "statistics warm-up of the closed-loop tanker tests")
   math(EXPR tanker_window "${HF_SIM_TEST_TANKER_S} - ${HF_SIM_TEST_WARMUP_S}")

@@ -33,6 +33,7 @@ def main():
     ap.add_argument("--lockstep", action="store_true")
     ap.add_argument("--lcm-url", default="udpm://239.255.76.67:7667?ttl=0")
     ap.add_argument("--duration", type=float)
+    ap.add_argument("--rate-hz", type=float)  # accepted for tools/sim --realtime; answers every HF_MEAS
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args()
     with open(a.vessel, "rb") as f:

@@ -68,8 +68,9 @@ def case_run(ck, build, outroot, scenario, opts):
        f"every reply on time: missed {pl.get('missed')}, late {pl.get('late')}, unmatched "
        f"{pl.get('unmatched')}, wrong size {pl.get('wrong_size')}, max wait {pl.get('reply_wait_max_ms')} ms")
     c = s["checks"]
-    ck(c.get("commands", 0) >= 0.99 * pl.get("commands_received", 1),
-       f"commands checked {c.get('commands')} of {pl.get('commands_received')} received by the plant")
+    ck(c.get("commands", 0) >= pl.get("commands_received", 1),
+       f"every command checked: {c.get('commands')} logged, {pl.get('commands_received')} received "
+       f"by the plant (kernel receive-buffer drops {s.get('udp_stats', {}).get('RcvbufErrors')})")
     ck(c.get("nonfinite_commands") == 0, f"non-finite commands: {c.get('nonfinite_commands')}")
     ck(c.get("out_of_rating_commands") == 0,
        f"commands outside a rating: {c.get('out_of_rating_commands')} (largest fraction per "

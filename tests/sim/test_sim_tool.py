@@ -4,6 +4,7 @@
   checks      the command checks of tools/hfsim/run.py flag what they must, on synthetic logs:
               a NaN thrust, a thrust beyond the rating, an angle outside the rudder range, a
               shaft-speed step beyond the rate limit, and a failed thruster still commanded
+  recorder    the lossless LCM recorder's datagram decoder (short and fragmented messages)
   elf         the aarch64 ELF detection (header bytes) that decides on qemu-aarch64-static
   cli         bad command lines are refused (exit 2), a missing scenario is named (exit 1)
   pipeline    two scenarios in parallel (--jobs 2), each in its own network namespace, with
@@ -123,6 +124,36 @@ def case_checks(ck, _build):
        f"zero after the loss seen; status mask still has it: {good}")
 
 
+def case_recorder(ck, _build):
+    """The recorder's LCM datagram decoder on hand-made datagrams (LCM 1.x udpm format)."""
+    import struct
+    from hfsim import recorder
+    dec = recorder.Decoder()
+    short = struct.pack(">II", recorder.MAGIC_SHORT, 7) + b"HF_CMD\0" + b"\x01\x02\x03"
+    ck(dec.feed(short, ("a", 1)) == ("HF_CMD", b"\x01\x02\x03"), "short message: channel, payload")
+    payload = bytes(range(256)) * 12  # 3072 bytes in three fragments
+    chan = b"HF_TRUTH\0"
+    parts = [payload[:1000], payload[1000:2100], payload[2100:]]
+    offs = [0, 1000, 2100]
+    dg = []
+    for no, (part, off) in enumerate(zip(parts, offs)):
+        head = struct.pack(">IIIIHH", recorder.MAGIC_LONG, 9, len(payload), off, no, 3)
+        dg.append(head + (chan if no == 0 else b"") + part)
+    # out of order: the last fragment first is dropped (no fragment 0 yet), so send 0, 2, 1
+    got = [dec.feed(dg[0], ("a", 1)), dec.feed(dg[2], ("a", 1)), dec.feed(dg[1], ("a", 1))]
+    ck(got[:2] == [None, None] and got[2] == ("HF_TRUTH", payload),
+       "three fragments (0, 2, 1) reassembled into the 3072-byte message")
+    ck(not dec.frags and dec.bad == 0, "nothing left pending, nothing counted bad")
+    ck(dec.feed(b"XXXX1234abc\0", ("a", 1)) is None and dec.bad == 1, "foreign datagram refused")
+    ck(dec.feed(b"LC0", ("a", 1)) is None and dec.bad == 2, "truncated datagram refused")
+    try:
+        recorder.parse_url("memq://")
+        ck(False, "a non-udpm URL is refused")
+    except ValueError:
+        ck(True, "a non-udpm URL is refused")
+    ck(recorder.parse_url("udpm://239.255.76.67:7667?ttl=0") == ("239.255.76.67", 7667), "URL parsed")
+
+
 def case_elf(ck, build):
     with tempfile.TemporaryDirectory() as d:
         def hdr(machine, data=1, magic=b"\x7fELF"):
@@ -200,11 +231,9 @@ def case_pipeline(ck, build):
                 rows = sum(1 for _ in f) - 1
             ck(rows == nmeas, f"{name}: truth.csv has one row per measurement ({rows})")
             lm = s["lcm_messages"]
-            # lcm-logger is outside the lockstep handshake; on a heavily loaded machine it has
-            # been seen to miss up to 1 % of the datagrams (none lost by the kernel:
-            # udp_stats RcvbufErrors 0), so the log is checked for 99 % coverage, no more
-            ck(pl["commands_received"] >= lm.get("HF_CMD", 0) >= 0.99 * pl["commands_received"]
-               and nmeas >= lm.get("HF_MEAS", 0) >= 0.99 * nmeas,
+            # the recorder (tools/hfsim/recorder.py) loses nothing, even on a loaded machine
+            ck(lm.get("HF_CMD", 0) >= pl["commands_received"] and lm.get("HF_MEAS", 0) == nmeas
+               and s["udp_stats"].get("RcvbufErrors") == 0,
                f"{name}: lcm.log has the commands and measurements: {lm}")
             ck(s["checks"]["commands"] == lm.get("HF_CMD"), f"{name}: checks read every command")
             ck(s["controller_exit_code"] == 0 and s["controller_summary"].get("ticks", 0) >= nmeas - 1,
@@ -235,7 +264,8 @@ def main(argv):
         return 2
     case, build = argv[1], os.path.abspath(argv[2])
     ck = Check()
-    cases = {"checks": case_checks, "elf": case_elf, "cli": case_cli, "pipeline": case_pipeline}
+    cases = {"checks": case_checks, "elf": case_elf, "cli": case_cli, "pipeline": case_pipeline,
+             "recorder": case_recorder}
     if case not in cases:
         print(f"unknown case {case}")
         return 2

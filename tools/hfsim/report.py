@@ -292,23 +292,27 @@ def plot_thrusters(plan, summ, truth, log, outdir):
     n = len(thr)
     big = plan.vessel_doc["vessel"].get("length_m", 1.0) > 20
     sc, u = (1e3, "kN") if big else (1.0, "N")
-    fig, axs = plt.subplots(n, 2, figsize=(12, 1.7 * n + 1), sharex=True, squeeze=False)
+    any_steer = any(th["angle_min_rad"] is not None for th in thr)
+    fig, axs = plt.subplots(n, 2 if any_steer else 1, figsize=(12 if any_steer else 8, 1.7 * n + 1),
+                            sharex=True, squeeze=False)
     t = truth["t_s"]
     kk = _dec(len(t))
     cmd = log["cmd"] if log else None
     for i, th in enumerate(thr):
-        a, b = axs[i]
+        a, b = (axs[i][0], axs[i][1]) if any_steer else (axs[i][0], None)
         if cmd is not None and len(cmd["seq"]):
             tc = cmd["t_us"] / 1e6
             k = _dec(len(tc))
             a.plot(tc[::k], cmd["thrust"][::k, i] / sc, lw=0.6, label="commanded")
-            if th["angle_min_rad"] is not None:
+            if b is not None and th["angle_min_rad"] is not None:
                 b.plot(tc[::k], np.degrees(cmd["angle"][::k, i]), lw=0.6, label="commanded")
         a.plot(t[::kk], truth[f"thr{i}_thrust_N"][::kk] / sc, lw=0.8, label="actual")
         a.axhline(th["max_fwd_N"] / sc, color="r", lw=0.5)
         a.axhline(-th["max_rev_N"] / sc, color="r", lw=0.5)
         a.set_ylabel(f"{th['name'][:14]}\n[{u}]", fontsize=7)
         a.grid(True, alpha=0.3)
+        if b is None:
+            continue
         if th["angle_min_rad"] is not None:
             b.plot(t[::kk], np.degrees(truth[f"thr{i}_angle_rad"][::kk]), lw=0.8, label="actual")
             b.set_ylabel("angle [deg]", fontsize=7)
@@ -317,10 +321,11 @@ def plot_thrusters(plan, summ, truth, log, outdir):
                    fontsize=8, color="0.5")
         b.grid(True, alpha=0.3)
     axs[0][0].legend(fontsize=7)
-    axs[0][0].set_title("force")
-    axs[0][1].set_title("angle")
-    axs[-1][0].set_xlabel("time [s]")
-    axs[-1][1].set_xlabel("time [s]")
+    axs[0][0].set_title("force" + ("" if any_steer else " (all thrusters fixed-direction)"))
+    for c in range(axs.shape[1]):
+        axs[-1][c].set_xlabel("time [s]")
+    if any_steer:
+        axs[0][1].set_title("angle")
     fig.suptitle(f"{summ['scenario']}: thrusters (red: rating)")
     fig.tight_layout()
     fig.savefig(os.path.join(outdir, "thrusters.png"), dpi=100)
@@ -388,6 +393,9 @@ def main(argv):
     plan = Plan(sc, a)
     with open(os.path.join(out, "summary.json")) as f:
         summ = json.load(f)
+    st = summ.get("statistics", {})
+    plan.warmup_s = st.get("warmup_s", plan.warmup_s)  # the window the run was computed with
+    plan.window_s = st.get("window_s", plan.window_s)
     truth = stats.load_truth(os.path.join(out, "truth.csv"))
     log = logs.load_log(os.path.join(out, "lcm.log"), len(plan.thrusters))
     write_report(plan, summ, truth, log)

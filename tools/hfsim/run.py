@@ -95,6 +95,7 @@ class Plan:
         self.realtime = args.realtime
         self.report = not args.no_report
         self.extra_ctrl_args = shlex.split(args.controller_args or "")
+        self.logger = getattr(args, "logger", "recorder") or "recorder"
 
     def failures(self):
         """The scenario's [[failure]] entries with the thruster indices they hit."""
@@ -144,6 +145,34 @@ def udp_stats():
         return {}
 
 
+def udp_listeners(port):
+    """Sockets of this network namespace bound to UDP port `port` (/proc/net/udp)."""
+    try:
+        with open("/proc/net/udp") as f:
+            next(f)
+            return sum(1 for line in f if line.split()[1].endswith(f":{port:04X}"))
+    except (OSError, StopIteration, IndexError):
+        return 0
+
+
+def wait_for_listeners(port, n, proc, timeout_s):
+    """Wait until n sockets listen on port (or proc exits, or the timeout); returns the
+    seconds waited, None on timeout."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        if udp_listeners(port) >= n:
+            return time.monotonic() - t0
+        if proc.poll() is not None:
+            return None
+        time.sleep(0.05)
+    return None
+
+
+def _niced(n):
+    """['nice', '-n', n] when this process may raise priority (root), else nothing."""
+    return ["nice", "-n", str(n)] if os.geteuid() == 0 else []
+
+
 def run_inner(plan):
     """Start lcm-logger, the controller and the plant (in this order), wait for the plant,
     stop the others; returns a dict of process results. Must run inside a private network
@@ -154,14 +183,25 @@ def run_inner(plan):
     files = {k: open(os.path.join(plan.out, k), "w") for k in
              ("plant.out", "plant.err", "controller.out", "controller.err", "logger.out")}
     res = {}
-    # the logger is outside the lockstep handshake: when it is descheduled the run goes on at
-    # full speed, so it gets a large socket buffer (bounded by net.core.rmem_max)
-    logger = subprocess.Popen([logger_exe, "--lcm-url", URL + "&recv_buf_size=4194304", "-f", "-q",
-                               os.path.join(plan.out, "lcm.log")],
-                              stdout=files["logger.out"], stderr=subprocess.STDOUT)
+    log_path = os.path.join(plan.out, "lcm.log")
+    if plan.logger == "lcm-logger":
+        # outside the lockstep handshake: a large socket buffer (bounded by net.core.rmem_max)
+        # and a higher CPU priority (nice -5) against its falling behind; it can still lose
+        # datagrams on a loaded machine (hfsim/recorder.py says why)
+        logger = subprocess.Popen(_niced(-5) + [logger_exe, "--lcm-url", URL + "&recv_buf_size=4194304",
+                                                "-f", "-q", log_path],
+                                  stdout=files["logger.out"], stderr=subprocess.STDOUT)
+    else:
+        logger = subprocess.Popen([sys.executable, "-m", "hfsim.recorder", URL, log_path],
+                                  stdout=subprocess.PIPE, stderr=files["logger.out"], text=True)
+        ready = logger.stdout.readline().strip()
+        if ready != "ready":
+            res["error"] = f"recorder did not start: {ready!r}"
     ctrl_cmd = [plan.controller, "--vessel", plan.vessel, "--lcm-url", URL, "--quiet"]
     if not plan.realtime:
         ctrl_cmd.append("--lockstep")
+    else:  # its own periodic loop at the measurement rate
+        ctrl_cmd += ["--rate-hz", repr(1.0 / plan.meas_period_s)]
     ctrl_cmd += plan.extra_ctrl_args
     emulated = False
     if plan.controller.endswith(".py"):
@@ -172,8 +212,11 @@ def run_inner(plan):
     res["controller_cmd"] = ctrl_cmd
     res["controller_emulated"] = emulated
     ctrl = subprocess.Popen(ctrl_cmd, stdout=files["controller.out"], stderr=files["controller.err"])
-    # give the controller and the logger time to subscribe before measurement 0
-    time.sleep(3.0 if emulated else 1.0)
+    # measurement 0 must find the controller subscribed: wait until a second socket (logger +
+    # controller; LCM opens its receive socket on the first subscribe) listens on the LCM port
+    port = int(re.search(r":(\d+)", URL.split("//", 1)[1]).group(1))
+    res["controller_ready_s"] = wait_for_listeners(port, 2, ctrl, 60.0)
+    time.sleep(0.3 if not emulated else 1.0)  # its remaining subscriptions
     if ctrl.poll() is not None:
         res["error"] = f"controller exited at start with code {ctrl.returncode}"
     plant_cmd = [plan.plant, "--scenario", plan.scenario, "--csv",
@@ -187,18 +230,21 @@ def run_inner(plan):
     res["plant_rc"] = plant.wait()
     res["wall_s"] = time.monotonic() - t0
     res["controller_rc"] = _stop(ctrl, signal.SIGTERM, 15.0)
-    # the logger may lag behind on a loaded machine: stop it only when lcm.log has stopped
-    # growing (it flushes every 100 ms), at most 60 s
-    log_path = os.path.join(plan.out, "lcm.log")
+    # lcm-logger may lag behind on a loaded machine: stop it only when lcm.log has stopped
+    # growing (it flushes every 100 ms), at most 60 s. The recorder drains its socket itself.
     last, t_stable, t_end = -1, time.monotonic(), time.monotonic() + 60.0
-    while time.monotonic() < t_end:
+    while plan.logger == "lcm-logger" and time.monotonic() < t_end:
         size = os.path.getsize(log_path) if os.path.exists(log_path) else 0
         if size != last:
             last, t_stable = size, time.monotonic()
         elif time.monotonic() - t_stable >= 1.0:
             break
         time.sleep(0.2)
-    res["logger_rc"] = _stop(logger, signal.SIGINT, 15.0)
+    time.sleep(0.2)
+    res["logger_rc"] = _stop(logger, signal.SIGINT, 60.0)
+    if plan.logger != "lcm-logger":
+        files["logger.out"].write(logger.stdout.read())
+        logger.stdout.close()
     for f in files.values():
         f.close()
     res["udp_stats"] = udp_stats()
@@ -389,6 +435,12 @@ def finish(plan, res):
     summ["sim_s"] = summ["plant"].get("sim_s")
     summ["controller_exit_code"] = res.get("controller_rc")
     summ["udp_stats"] = res.get("udp_stats", {})
+    summ["logger"] = plan.logger
+    try:
+        with open(os.path.join(plan.out, "logger.out")) as f:
+            summ["logger_output"] = f.read().strip().splitlines()[-3:]
+    except OSError:
+        pass
     summ["controller_summary"] = parse_controller_summary(ctrl_text)
     if res.get("error"):
         summ["error"] = res["error"]
@@ -480,6 +532,9 @@ def parse_args(argv):
     ap.add_argument("--window", type=float, help="statistics window, s (default scenario "
                     "[statistics] window_s, else 10800)")
     ap.add_argument("--no-report", action="store_true", help="summary.json only, no plots")
+    ap.add_argument("--logger", choices=("recorder", "lcm-logger"), default="recorder",
+                    help="what writes lcm.log: tools/hfsim/recorder.py (default, lossless) or the "
+                    "venv's lcm-logger")
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     ap.add_argument("--inner", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
@@ -520,7 +575,7 @@ def main(argv=None):
                 return 1
     # one inner command line per scenario: the same options, that scenario only
     opts = []
-    for k in ("duration", "warmup", "window", "controller", "controller_args", "build"):
+    for k in ("duration", "warmup", "window", "controller", "controller_args", "build", "logger"):
         v = getattr(a, k)
         if v is not None:
             opts += [f"--{k.replace('_', '-')}", str(v) if not isinstance(v, float) else repr(v)]
