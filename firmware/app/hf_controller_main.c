@@ -36,9 +36,11 @@ enum {
 /// Heap calls (malloc, calloc, realloc, free, memalign family) of the whole process so far:
 /// provided by the counting allocator of the test build (tests/controller_app).
 unsigned long long hf_heap_calls(void);
-/// Ticks before the counting window starts, and its length.
+/// Ticks before the counting window starts (environment HF_HEAP_WARMUP_TICKS overrides: in real
+/// time the first ticks may come before the plant's traffic), and the window's length.
 #define HEAP_WARMUP_TICKS 100U
 #define HEAP_WINDOW_TICKS 10000U
+static uint32_t g_heap_warmup = HEAP_WARMUP_TICKS;
 #endif
 
 typedef struct {
@@ -322,7 +324,7 @@ static void print_summary(const options_t *o, const char *vessel_name, double ru
                   "  heap calls        %llu in %u steady-state ticks (%s; ticks %u..%u); %llu "
                   "since start\n",
                   heap_calls, heap_ticks, heap_done ? "window complete" : "window incomplete",
-                  HEAP_WARMUP_TICKS + 1U, HEAP_WARMUP_TICKS + heap_ticks, hf_heap_calls());
+                  g_heap_warmup + 1U, g_heap_warmup + heap_ticks, hf_heap_calls());
 #else
     (void)heap_calls;
     (void)heap_ticks;
@@ -390,6 +392,12 @@ int main(int argc, char **argv)
         }
     }
 
+#ifdef HF_CTL_HEAP_COUNT
+    const char *warm = getenv("HF_HEAP_WARMUP_TICKS");
+    if (warm != NULL && atol(warm) > 0) {
+        g_heap_warmup = (uint32_t)atol(warm);
+    }
+#endif
     reported_t rep = {0U, 0U};
     unsigned long long heap0 = 0ULL, heap_calls = 0ULL;
     uint32_t heap_ticks = 0U;
@@ -450,10 +458,10 @@ int main(int argc, char **argv)
             status_line();
         }
 #ifdef HF_CTL_HEAP_COUNT
-        if (g_app.count.ticks == HEAP_WARMUP_TICKS) {
+        if (g_app.count.ticks == g_heap_warmup) {
             heap0 = hf_heap_calls();
-        } else if (g_app.count.ticks > HEAP_WARMUP_TICKS && !heap_done) {
-            heap_ticks = g_app.count.ticks - HEAP_WARMUP_TICKS;
+        } else if (g_app.count.ticks > g_heap_warmup && !heap_done) {
+            heap_ticks = g_app.count.ticks - g_heap_warmup;
             heap_calls = hf_heap_calls() - heap0;
             heap_done = heap_ticks >= HEAP_WINDOW_TICKS;
         }

@@ -49,7 +49,7 @@ if(TARGET hf-plant)
   set(cases cli bad_vessel lockstep_closed_loop sigterm_stops_thrust refused_set_point
             thruster_fault realtime)
   if(heapcount)
-    list(APPEND cases heap_steady_state)
+    list(APPEND cases heap_steady_state heap_steady_state_realtime)
   endif()
   foreach(case ${cases})
     add_test(NAME test_controller_app__${case}

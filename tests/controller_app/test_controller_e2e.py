@@ -16,6 +16,8 @@
                         realloc, free, memalign family; the whole process, LCM included) over
                         10^4 steady-state ticks, and a non-zero count at start-up (the counter
                         sees LCM's allocations)
+  heap_steady_state_realtime  the same in the real-time loop (--rate-hz 1000, ROV track against
+                        the real-time plant: 10 Hz measurements, feedback and truth traffic)
 
 usage: test_controller_e2e.py HF_CONTROLLER HF_PLANT HEAPCOUNT_EXE_OR_EMPTY CASE
 (PYTHONPATH must hold the generated holdfast types.) Network: every LCM case runs inside
@@ -390,6 +392,18 @@ def case_realtime(ctl, plant, heap, ck, argv):
     ck(bus.cmds and stop_cmd_ok(bus.cmds[-1]), "last command: all stop")
 
 
+def heap_window(ck, co):
+    m = re.search(r"heap calls\s+(\d+) in (\d+) steady-state ticks \(window complete; ticks "
+                  r"(\d+)\.\.(\d+)\); (\d+) since start", co)
+    ck(m is not None, "summary has the complete heap window")
+    if m:
+        n, ticks, t0, t1, total = (int(x) for x in m.groups())
+        print(f"figures: heap calls {n} over {ticks} ticks ({t0}..{t1}); {total} since start")
+        ck(ticks == 10000, "window of 10^4 ticks")
+        ck(n == 0, f"zero heap calls in the window (got {n})")
+        ck(total > 100, f"the counter sees the start-up allocations of LCM/glib ({total})")
+
+
 def case_heap_steady_state(ctl, plant, heap, ck, argv):
     if (rc := in_netns(argv)) is not None:
         sys.exit(rc)
@@ -404,18 +418,33 @@ def case_heap_steady_state(ctl, plant, heap, ck, argv):
     show("hf-controller-heapcount", co, ce, c.returncode)
     show("hf-plant", po, pe, p.returncode)
     ck(c.returncode == 0 and p.returncode == 0, "both exit 0")
-    m = re.search(r"heap calls\s+(\d+) in (\d+) steady-state ticks \(window complete; ticks "
-                  r"(\d+)\.\.(\d+)\); (\d+) since start", co)
-    ck(m is not None, "summary has the complete heap window")
-    if m:
-        n, ticks, t0, t1, total = (int(x) for x in m.groups())
-        print(f"figures: heap calls {n} over {ticks} ticks ({t0}..{t1}); {total} since start")
-        ck(ticks == 10000, "window of 10^4 ticks")
-        ck(n == 0, f"zero heap calls in the window (got {n})")
-        ck(total > 100, f"the counter sees the start-up allocations of LCM/glib ({total})")
+    heap_window(ck, co)
     s = plant_numbers(po)
     ck(s.get("missed") == 0 and s.get("used") == s.get("measurements", 0) - 1,
        f"every measurement answered: {s}")
+
+
+def case_heap_steady_state_realtime(ctl, plant, heap, ck, argv):
+    if (rc := in_netns(argv)) is not None:
+        sys.exit(rc)
+    rov = os.path.join(ROOT, "config/vessels/rov_ukwial.toml")
+    # 1 kHz for up to 20 s; the window starts after 3000 ticks (3 s: the plant, started 0.3 s
+    # after the controller, has published on every channel by then) and needs 10^4 more
+    env = dict(os.environ, HF_HEAP_WARMUP_TICKS="3000")
+    c = subprocess.Popen([heap, "--vessel", rov, "--lcm-url", URL, "--rate-hz", "1000",
+                          "--duration", "20", "--quiet"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    time.sleep(0.3)
+    p = start_plant(plant, ["--duration", "19"], os.path.join(ROOT, "config/scenarios/rov_track_all.toml"))
+    po, pe = p.communicate(timeout=120)
+    co, ce = c.communicate(timeout=60)
+    show("hf-controller-heapcount", co, ce, c.returncode)
+    show("hf-plant", po, pe, p.returncode)
+    ck(c.returncode == 0 and p.returncode == 0, "both exit 0")
+    m = re.search(r"received\s+meas (\d+), feedback (\d+)", co)
+    ck(m is not None and int(m.group(1)) > 100 and int(m.group(2)) > 100,
+       f"LCM traffic during the run: {m.groups() if m else None}")
+    heap_window(ck, co)
 
 
 CASES = {name[5:]: fn for name, fn in globals().items() if name.startswith("case_")}

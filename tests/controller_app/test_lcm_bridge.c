@@ -172,7 +172,7 @@ static void test_bridge__waypoint_content_checks(void **state)
     assert_true(t.north_m[1] == 10.0 && t.east_m[2] == 20.0 && isnan(t.heading_rad[0]));
     n = tm_waypoints(g_buf, 0, north, east);
     assert_int_equal(hf_bridge_decode_waypoints(g_buf, (size_t)n, &t), -EINVAL);
-    n = tm_waypoints(g_buf, 33, north, east);
+    n = tm_waypoints_n(g_buf, 33, 3, north, east);
     assert_int_equal(hf_bridge_decode_waypoints(g_buf, (size_t)n, &t), -EINVAL);
     holdfast_waypoints_t raw;
     n = tm_waypoints(g_buf, 3, north, east);

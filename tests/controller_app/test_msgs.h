@@ -65,15 +65,17 @@ static inline int tm_setpoint(uint8_t *buf, int8_t mode, double x, double y, dou
     return holdfast_setpoint_t_encode(buf, 0, TM_BUF, &s);
 }
 
-/// A waypoint list of n points (north[i], east[i]), headings NaN (along the leg), depth NaN.
-static inline int tm_waypoints(uint8_t *buf, int32_t n, const double *north, const double *east)
+/// A waypoint list with n_waypoints = n of which the first `given` are (north[i], east[i]) (the
+/// rest zero), headings NaN (along the leg), depth NaN.
+static inline int tm_waypoints_n(uint8_t *buf, int32_t n, int32_t given, const double *north,
+                                 const double *east)
 {
     static holdfast_waypoints_t w;
     memset(&w, 0, sizeof(w));
     w.n_waypoints = n;
     w.start_index = 0;
     for (int32_t i = 0; i < HOLDFAST_WAYPOINTS_T_MAX_WAYPOINTS; ++i) {
-        const int used = i < n;
+        const int used = i < n && i < given;
         w.north_m[i] = used ? north[i] : 0.0;
         w.east_m[i] = used ? east[i] : 0.0;
         w.heading_rad[i] = NAN;
@@ -82,6 +84,12 @@ static inline int tm_waypoints(uint8_t *buf, int32_t n, const double *north, con
     }
     w.accept_radius_m = 1.0;
     return holdfast_waypoints_t_encode(buf, 0, TM_BUF, &w);
+}
+
+/// A waypoint list of the n points (north[i], east[i]).
+static inline int tm_waypoints(uint8_t *buf, int32_t n, const double *north, const double *east)
+{
+    return tm_waypoints_n(buf, n, n, north, east);
 }
 
 #endif
