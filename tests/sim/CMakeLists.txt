@@ -47,17 +47,18 @@ if(TARGET hf-plant AND TARGET hf_lcm_c AND HF_LCM_PYTHON_DIR
              COMMAND ${HF_PYTHON} ${here}/test_closed_loop.py run ${CMAKE_BINARY_DIR} ${sim_out}
                      ${PROJECT_SOURCE_DIR}/config/scenarios/${sc}.toml ${opts})
     set_tests_properties(test_sim__closed_loop_${sc} PROPERTIES
-                         ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}" TIMEOUT 900
-                         FIXTURES_SETUP sim_${sc})
+                         ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}" TIMEOUT 900)
   endforeach()
+  # The comparisons read the two runs' summary.json (DEPENDS orders them after the runs, and
+  # they still run when a run failed its own criteria; run alone, they need those outputs).
   add_test(NAME test_sim__closed_loop_worst_single_failure_radius_within_1p5x
            COMMAND ${HF_PYTHON} ${here}/test_closed_loop.py compare radius ${sim_out}
                    tanker_env1_all tanker_env1_wsf)
   set_tests_properties(test_sim__closed_loop_worst_single_failure_radius_within_1p5x PROPERTIES
-                       FIXTURES_REQUIRED "sim_tanker_env1_all;sim_tanker_env1_wsf")
+                       DEPENDS "test_sim__closed_loop_tanker_env1_all;test_sim__closed_loop_tanker_env1_wsf")
   add_test(NAME test_sim__closed_loop_rov_t3_cross_track_within_1p5x
            COMMAND ${HF_PYTHON} ${here}/test_closed_loop.py compare xte ${sim_out}
                    rov_track03_all rov_track03_t3)
   set_tests_properties(test_sim__closed_loop_rov_t3_cross_track_within_1p5x PROPERTIES
-                       FIXTURES_REQUIRED "sim_rov_track03_all;sim_rov_track03_t3")
+                       DEPENDS "test_sim__closed_loop_rov_track03_all;test_sim__closed_loop_rov_track03_t3")
 endif()

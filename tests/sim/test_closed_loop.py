@@ -12,7 +12,9 @@ usage:
     cleanly on SIGTERM (exit 0);
   - every lockstep reply on time (no missed, late, unmatched or wrong-size command);
   - no command ever non-finite or outside a thruster's rating (thrust range, angle range);
-  - DP: the BLS stayed inside the 50 m watch circle over the statistics window;
+  - DP: the BLS stayed inside the 50 m watch circle over the statistics window, whenever the
+    thrusters left can physically hold the mean environment load (tools/hfsim/capacity.py, a
+    linear program independent of the holdfast allocators: capacity ratio >= 1);
   - each mid-run thruster loss: the first command after the plant reported it (HF_THR_FB)
     has the lost thrusters at zero, that tick's HF_STATUS no longer counts them available,
     it is the earliest tick that can know (1 measurement period after the loss), and no other
@@ -79,7 +81,14 @@ def case_run(ck, build, outroot, scenario, opts):
     st = s["statistics"]
     if s["mode"] == "dp":
         ok = ck("bls_max_distance_m" in st, f"statistics computed ({st.get('error', 'ok')})")
-        if ok:
+        hold = st.get("holding", {})
+        if ok and not hold.get("holdable", True):
+            print(f"note: not physically holdable (capacity ratio {hold['capacity_ratio']:.2f} for "
+                  f"the load {hold['env_load_body']} with thrusters {hold['failed_index']} failed): "
+                  "the watch circle is not required")
+        elif ok:
+            print(f"holding: environment load {[round(x / 1e3, 1) for x in hold.get('env_load_body', [])]} "
+                  f"kN/kN m, capacity ratio {hold.get('capacity_ratio', float('nan')):.2f}")
             ck(st["inside_watch_circle"],
                f"BLS inside the 50 m watch circle: max distance {st['bls_max_distance_m']:.2f} m, "
                f"radius {st['bls_radius_m']:.2f} m, window {st['t_first_s']:.0f}-{st['t_last_s']:.0f} s")

@@ -228,6 +228,41 @@ def test_track_statistics__known_offsets_per_leg():
     assert st2["legs"][1]["t_end_s"] is None and st2["time_to_complete_s"] is None
 
 
+# ---- capacity (tools/hfsim/capacity.py) vs the ROV's X layout, analytically -----------------
+def test_capacity__rov_x_layout_matches_the_analytic_limits():
+    from hfsim import capacity, logs
+    v = logs.load_toml(os.path.join(ROOT, "config/vessels/rov_ukwial.toml"))
+    thr, pos = logs.thruster_table(v), capacity.vessel_positions(v)
+    c45 = math.cos(math.radians(45))
+    arm = 0.5 * c45 - 0.25 * c45  # |x sin a - y cos a| of every horizontal thruster
+    cases = [([1, 0, 0], (), 4 * 750 * c45), ([0, 1, 0], (), 4 * 750 * c45),
+             ([0, 0, 1], (), 4 * 750 * arm),
+             # thruster id 3 (index 2) failed: N = 0 forces f1 = f2 + f4, X = 2 c f2
+             ([1, 0, 0], (2,), 2 * 750 * c45), ([0, 1, 0], (2,), 2 * 750 * c45)]
+    for tau, failed, want in cases:
+        s, got = capacity.capacity_ratio(thr, pos, tau, failed)
+        assert abs(s - want) < 1e-6 * want, (tau, failed, s, want)
+        assert np.allclose(got, s * np.array(tau), atol=1e-6 * want)
+    # everything failed: nothing attainable
+    s, _ = capacity.capacity_ratio(thr, pos, [1, 0, 0], (0, 1, 2, 3))
+    assert s == 0.0
+
+
+def test_capacity__tanker_tunnels_alone_give_their_sum_in_sway():
+    from hfsim import capacity, logs
+    v = logs.load_toml(os.path.join(ROOT, "config/vessels/shuttle_tanker.toml"))
+    thr, pos = logs.thruster_table(v), capacity.vessel_positions(v)
+    # only the three tunnels (No.1, 2, 5) left: pure sway with zero moment needs
+    # f5 = -(122 f1 + 116 f2) / -126 ... the LP answer must not exceed 300+300+250 kN
+    s, got = capacity.capacity_ratio(thr, pos, [0, 1, 0], (2, 3, 5))
+    assert 0 < s <= 850e3 + 1e-3
+    # and pure sway with the moment free is exactly the sum: ask for (0, 1, n) with the moment
+    # of all three at full thrust
+    n = 300e3 * 122 + 300e3 * 116 + 250e3 * (-126)
+    s2, _ = capacity.capacity_ratio(thr, pos, [0, 850e3, n], (2, 3, 5))
+    assert abs(s2 - 1.0) < 1e-6
+
+
 def _main():
     fails = 0
     for name, fn in sorted(globals().items()):

@@ -1,4 +1,4 @@
-"""tools/sim: run scenarios in closed loop (hf-plant + hf-controller + lcm-logger over LCM UDP
+"""tools/sim: run scenarios in closed loop (hf-plant + hf-controller + an LCM recorder over UDP
 multicast, each run in its own network namespace), then write summary.json and the report.
 
 usage: tools/sim SCENARIO.toml [SCENARIO.toml ...] [--duration S] [--out DIR] [--controller EXE]
@@ -398,6 +398,19 @@ def scenario_statistics(plan, truth):
                                   tr.get("depth_m"))
 
 
+def holding(plan, truth, t_end_s):
+    """Whether the thrusters left by the end of the window can physically hold the mean
+    environment load at the set point (tools/hfsim/capacity.py): capacity ratio >= 1."""
+    from . import capacity
+    failed = sorted({i for f in plan.failures() if f["action"] == "fail" and f["at_s"] <= t_end_s
+                     for i in f["thruster_index"]})
+    load = capacity.holding_load(truth, plan.doc, plan.vessel_doc)
+    s, _ = capacity.capacity_ratio(plan.thrusters, capacity.vessel_positions(plan.vessel_doc),
+                                   -load, failed)
+    return {"env_load_body": [float(x) for x in load], "failed_index": failed,
+            "capacity_ratio": s, "holdable": bool(s >= 1.0)}
+
+
 def controller_counters(log):
     st = log["status"]
     if len(st["seq"]) == 0:
@@ -450,6 +463,8 @@ def finish(plan, res):
         summ["statistics"] = scenario_statistics(plan, truth)
         if plan.window_note and plan.mode == "dp":
             summ["statistics"]["note"] = plan.window_note
+        if plan.mode == "dp" and "t_last_s" in summ["statistics"]:
+            summ["statistics"]["holding"] = holding(plan, truth, summ["statistics"]["t_last_s"])
     except (OSError, ValueError, KeyError) as e:
         summ["statistics"] = {"error": f"{type(e).__name__}: {e}"}
     log = None
