@@ -411,6 +411,18 @@ void hf_ctlapp_tick(hf_ctlapp_t *a, const hf_ctlapp_tick_in_t *ti, holdfast_thru
     const int64_t meas_us = a->have_meas ? a->meas.sim_time_us : -1;
     a->answered_seq = seq;
 
+    if (fresh && a->learn_period && a->prev_seq >= 0 && a->meas.seq < a->prev_seq) {
+        /* The plant started a new run (seq numbers from 0 again, perhaps another scenario): learn
+         * the period again and start from IDLE; a mission that came with the new run stays
+         * pending. */
+        a->count.restarts++;
+        a->core_ok = false;
+        a->out_valid = false;
+        a->mode = HF_BRIDGE_MODE_IDLE;
+        a->need_reset = false;
+        a->have_target = false;
+        a->prev_seq = -1;
+    }
     if (fresh && a->learn_period) {
         if (!a->core_ok && a->core_status == HF_OK) {
             learn_period(a);

@@ -43,6 +43,7 @@ typedef struct {
     uint32_t before_period;   ///< lockstep: measurements answered with zero thrust before the
                               ///< tick period was known (the first one)
     uint32_t period_mismatch; ///< lockstep: measurement spacing different from the period
+    uint32_t restarts;        ///< lockstep: new plant runs (seq back to a smaller value)
 } hf_ctlapp_counters_t;
 
 /// Timing of the tick, from the loop (hf_rt), for HF_STATUS.
@@ -101,8 +102,9 @@ hf_real_t hf_ctlapp_max_sp_dist_m(const hf_vessel_t *v);
 
 /// Set up for the vessel (copied). dt_s > 0: the tick period (real time); dt_s == 0: learn it
 /// from the measurements (lockstep: sim_time_us / seq of the first measurement with seq > 0;
-/// until then each measurement is answered with zero thrust). Mode IDLE. Returns the core's
-/// init error (HF_E_*) for a fixed dt_s, HF_E_ARG for NULL / negative or non-finite dt_s.
+/// until then each measurement is answered with zero thrust; a measurement whose seq is below
+/// the previous one starts a new run: IDLE, the period learned again). Mode IDLE. Returns the
+/// core's init error (HF_E_*) for a fixed dt_s, HF_E_ARG for NULL / negative or non-finite dt_s.
 hf_status_t hf_ctlapp_init(hf_ctlapp_t *a, const hf_vessel_t *v, hf_real_t dt_s);
 
 /// A received message (hf_bridge_rx_fn signature with the app as user). Decodes, counts and

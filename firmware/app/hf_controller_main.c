@@ -303,8 +303,8 @@ static void print_summary(const options_t *o, const char *vessel_name, double ru
     if (o->lockstep) {
         (void)fprintf(f,
                       "  lockstep          zero replies before the period was known %u, "
-                      "period mismatches %u\n",
-                      c->before_period, c->period_mismatch);
+                      "period mismatches %u, new runs %u\n",
+                      c->before_period, c->period_mismatch, c->restarts);
     } else {
         (void)fprintf(f, "  overruns          %llu (releases skipped %llu)\n",
                       (unsigned long long)g_period.overruns, (unsigned long long)g_period.skipped);

@@ -146,6 +146,18 @@ static void test_ctlapp__lockstep_learns_the_period_and_answers_each_seq(void **
     hf_ctlapp_tick_in_t ti = {1, true, 0, 0, 0};
     hf_ctlapp_tick(&g_app, &ti, &g_cmd, &g_st);
     assert_int_equal(g_app.count.period_mismatch, 1);
+    /* a new plant run with another period (0.1 s): its mission, then seq 0, 1, ... again */
+    rx(HF_BRIDGE_RX_SETPOINT, tm_setpoint(g_buf, HOLDFAST_SETPOINT_T_MODE_DP, 5.0, 0.0, PI, NAN));
+    for (int64_t k = 0; k < 4; ++k) {
+        rx(HF_BRIDGE_RX_MEAS,
+           tm_meas(g_buf, k, 100000, 120.0, 0.0, PI, NAN, TM_VALID_PH, TM_VALID_PH));
+        hf_ctlapp_tick(&g_app, &ti, &g_cmd, &g_st);
+        assert_int_equal(g_cmd.seq, k);
+    }
+    assert_int_equal(g_app.count.restarts, 1);
+    assert_true(fabs(g_app.dt_s - 0.1) < 1e-12);
+    assert_int_equal(g_app.mode, HF_BRIDGE_MODE_DP);
+    assert_true(g_app.target[0] == 5.0);
 }
 
 static void test_ctlapp__refused_set_point_is_counted_and_the_previous_kept(void **state)
