@@ -382,13 +382,21 @@ int main(int argc, char **argv)
     if (!o.lockstep) {
         const hf_rt_setup_t rt = hf_rt_setup(RT_PRIORITY, RT_STACK_BYTES);
         if (!rt.fifo || !rt.locked) {
+            /* one line; strerror's buffer is used once per snprintf */
+            char what[160] = "";
+            size_t n = 0;
+            if (!rt.fifo) {
+                n += (size_t)snprintf(what, sizeof what, "SCHED_FIFO not permitted (%s)",
+                                      strerror(rt.fifo_errno));
+            }
+            if (!rt.locked && n < sizeof what) {
+                (void)snprintf(what + n, sizeof what - n, "%smemory not locked (mlockall: %s)",
+                               n > 0 ? ", " : "", strerror(rt.locked_errno));
+            }
             (void)fprintf(stderr,
-                          "hf-controller: real time: %s%s%s%s%s; running anyway (timing is "
-                          "best effort, see docs/controller.md)\n",
-                          rt.fifo ? "" : "SCHED_FIFO not permitted (",
-                          rt.fifo ? "" : strerror(rt.fifo_errno), rt.fifo ? "" : ")",
-                          (!rt.fifo && !rt.locked) ? ", " : "",
-                          rt.locked ? "" : "memory not locked (mlockall refused)");
+                          "hf-controller: real time: %s; running anyway (timing is best effort, "
+                          "see docs/controller.md)\n",
+                          what);
         }
     }
 

@@ -12,6 +12,10 @@
                         feedback that reports it has zero thrust for it (the same tick)
   realtime              --rate-hz against hf-plant in real time: runs, publishes jitter and
                         overrun counters, summary has the percentiles (no timing assertion)
+  sigint_realtime       SIGINT in the real-time loop: one last all-zero command, exit 0, summary
+  realtime_not_permitted  without CAP_SYS_NICE / CAP_IPC_LOCK (setpriv) and a 64 kB memlock
+                        limit: exactly one stderr line says SCHED_FIFO and mlockall were refused
+                        and why, and the loop runs anyway
   heap_steady_state     hf-controller-heapcount in lockstep: zero heap calls (malloc, calloc,
                         realloc, free, memalign family; the whole process, LCM included) over
                         10^4 steady-state ticks, and a non-zero count at start-up (the counter
@@ -390,6 +394,41 @@ def case_realtime(ctl, plant, heap, ck, argv):
     rat = ratings(TANKER)
     ck(all(cmd_within_ratings(x, rat) for x in bus.cmds), "commands within ratings")
     ck(bus.cmds and stop_cmd_ok(bus.cmds[-1]), "last command: all stop")
+
+
+def case_sigint_realtime(ctl, plant, heap, ck, argv):
+    if (rc := in_netns(argv)) is not None:
+        sys.exit(rc)
+    bus = Bus()
+    c = start_controller(ctl, ["--rate-hz", "50"])
+    end = time.monotonic() + 30
+    while time.monotonic() < end and len(bus.cmds) < 50:
+        bus.pump(0.05)
+    c.send_signal(signal.SIGINT)
+    (co, ce, crc), = pump_until_exit(bus, [c], 20)
+    show("hf-controller", co, ce, crc)
+    ck(crc == 0, f"exit 0 after SIGINT: {crc}")
+    ck("SIGINT: published the all-stop command" in ce, "stderr says so")
+    ck(re.search(r"jitter\s+p50 \d+ us, p99 \d+ us, max \d+ us", co) is not None,
+       "summary with the jitter percentiles")
+    ck(len(bus.cmds) >= 50 and stop_cmd_ok(bus.cmds[-1]), "last command: all stop")
+    ck(sum(1 for x in bus.cmds if x.seq == -1 and x.mode == 0 and x.enabled_mask == 0)
+       == len(bus.cmds), "IDLE (no mission): every command is all-stop")
+
+
+def case_realtime_not_permitted(ctl, plant, heap, ck, argv):
+    drop = ["setpriv", "--bounding-set", "-sys_nice,-ipc_lock", "--inh-caps",
+            "-sys_nice,-ipc_lock", "--", "prlimit", "--memlock=65536", "--rtprio=0"]
+    p = run(drop + [ctl, "--vessel", TANKER, "--lcm-url", "memq://", "--rate-hz", "50",
+                    "--duration", "0.3", "--quiet"])
+    lines = [ln for ln in p.stderr.splitlines() if ln.startswith("hf-controller: real time:")]
+    ck(p.returncode == 0, "exit 0: the loop runs anyway")
+    ck(len(lines) == 1, f"exactly one line about real time: {lines}")
+    ck(lines and "SCHED_FIFO not permitted (Operation not permitted)" in lines[0],
+       "SCHED_FIFO refused, with the reason")
+    ck(lines and "memory not locked (mlockall: " in lines[0], "mlockall refused, with the reason")
+    m = re.search(r"ticks\s+(\d+) ", p.stdout)
+    ck(m is not None and int(m.group(1)) > 0, "the loop ticked")
 
 
 def heap_window(ck, co):
