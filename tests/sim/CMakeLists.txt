@@ -21,17 +21,18 @@ if(TARGET hf-plant AND HF_LCM_PYTHON_DIR)
 endif()
 
 # Closed-loop scenario tests: hf-plant + hf-controller through tools/sim, one test per scenario
-# (docs/run-summary.md; criteria in test_closed_loop.py). The tanker runs are shortened for the
-# test budget (the whole set under ~8 min on 2 cores): HF_SIM_TEST_TANKER_S simulated seconds
-# with the statistics over [warm-up, end); the full 1 h + 3 h runs are tools/sim's default
-# and tools/demo --all. The ROV runs are the scenarios' full 1500 s.
+# (docs/run-summary.md; criteria in test_closed_loop.py). Full length by default: tanker 4 h
+# simulated (1 h warm-up + 3 h statistics window, tools/sim's default), ROV the scenarios'
+# 1500 s; the whole set took 3-4 min wall with -j2 on a loaded 2-core machine (each 4 h tanker
+# run about 50 s). For a tighter budget shorten the tanker runs with -DHF_SIM_TEST_TANKER_S=7200
+# -DHF_SIM_TEST_WARMUP_S=1800 (about 2 min); the statistics then cover [warm-up, end).
 # hf-controller itself is defined at the end of the top-level directory (deferred, it needs the
 # LCM bridge), so the test asks for its sources and the LCM types, as tests/controller_app does;
 # tools/sim finds it in ${CMAKE_BINARY_DIR}/firmware/app.
 if(TARGET hf-plant AND TARGET hf_lcm_c AND HF_LCM_PYTHON_DIR
    AND EXISTS ${PROJECT_SOURCE_DIR}/firmware/app/hf_controller_main.c)
-  set(HF_SIM_TEST_TANKER_S 5400 CACHE STRING "simulated seconds of each closed-loop tanker test")
-  set(HF_SIM_TEST_WARMUP_S 1800 CACHE STRING "statistics warm-up of the closed-loop tanker tests")
+  set(HF_SIM_TEST_TANKER_S 14400 CACHE STRING "simulated seconds of each closed-loop tanker test")
+  set(HF_SIM_TEST_WARMUP_S 3600 CACHE STRING "statistics warm-up of the closed-loop tanker tests")
   math(EXPR tanker_window "${HF_SIM_TEST_TANKER_S} - ${HF_SIM_TEST_WARMUP_S}")
   set(sim_out ${CMAKE_CURRENT_BINARY_DIR}/out/closed_loop)
   set(tanker_opts --duration ${HF_SIM_TEST_TANKER_S} --warmup ${HF_SIM_TEST_WARMUP_S}

@@ -30,6 +30,13 @@ def _f(x, nd=2):
 
 
 # ---- tables ----------------------------------------------------------------------------------
+def _lockstep(s):
+    """ok: every lockstep reply on time; NO: some were not; 'real time': not a lockstep run."""
+    if not s.get("lockstep", True):
+        return "real time"
+    return "ok" if s.get("lockstep_on_time") else "NO"
+
+
 def statistics_table(summaries):
     """Markdown tables of the statistics of several runs (DP first, then tracks)."""
     dp = [s for s in summaries if s.get("mode") == "dp"]
@@ -43,7 +50,7 @@ def statistics_table(summaries):
             st = s.get("statistics", {})
             if "cp_surge_m" not in st:
                 lines.append(f"| {s['scenario']} | {st.get('error', 'no statistics')} |||||||"
-                             f"{'ok' if s.get('lockstep_on_time') else 'NO'} |")
+                             f"{_lockstep(s)} |")
                 continue
             su, sw, y, d = st["cp_surge_m"], st["cp_sway_m"], st["yaw_deg"], st["bls_distance_m"]
             win = f"{st['t_first_s']:.0f}-{st['t_last_s']:.0f}"
@@ -53,7 +60,7 @@ def statistics_table(summaries):
                 f"{_f(y['mean'], 3)} / {_f(y['std'], 3)} / {_f(y['max_abs'], 3)} | "
                 f"{_f(d['mean'])} / {_f(d['max'])} | {_f(st['bls_radius_m'])} | "
                 f"{'yes' if st['inside_watch_circle'] else 'NO'} | "
-                f"{'ok' if s.get('lockstep_on_time') else 'NO'} |")
+                f"{_lockstep(s)} |")
     if tr:
         if lines:
             lines.append("")
@@ -71,7 +78,7 @@ def statistics_table(summaries):
                 f"{_f(st['time_to_complete_s'], 1)} | {st['legs_completed']}/{st['legs_total']} | "
                 f"{_f(st['xte_rms_m'], 3)} | {_f(st['xte_max_m'], 3)} | {per} | "
                 f"{_f(dz.get('rms'), 3)} / {_f(dz.get('max_abs'), 3)} | "
-                f"{'ok' if s.get('lockstep_on_time') else 'NO'} |")
+                f"{_lockstep(s)} |")
     return "\n".join(lines)
 
 
