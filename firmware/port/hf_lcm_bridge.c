@@ -86,7 +86,9 @@ int hf_bridge_decode_meas(const void *buf, size_t len, hf_bridge_meas_t *out)
         out->z[1] = (hf_real_t)m.pos_ned_m[1];
         out->z[2] = (hf_real_t)m.heading_rad;
     }
-    out->depth_valid = (ok & HOLDFAST_MEASUREMENT_T_VALID_DEPTH) != 0;
+    /* the depth filter is an alpha-beta tracker: a repeated sample would read as zero rate */
+    out->depth_valid = (ok & HOLDFAST_MEASUREMENT_T_VALID_DEPTH) != 0 &&
+                       (m.fresh & HOLDFAST_MEASUREMENT_T_VALID_DEPTH) != 0;
     if (out->depth_valid) {
         out->depth_m = (hf_real_t)m.depth_m;
     }

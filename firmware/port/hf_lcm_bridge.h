@@ -71,7 +71,7 @@ typedef struct {
     /// (its `fresh` bit set): a repeated position fix is not fused twice.
     bool z_valid;
     hf_real_t depth_m; ///< meaningful when depth_valid
-    bool depth_valid;  ///< VALID_DEPTH set and the value finite
+    bool depth_valid;  ///< VALID_DEPTH set, the value finite and a new sample (`fresh`)
     /// VALID_* bits of channels flagged valid whose value was NaN/inf: those channels are
     /// dropped (not fused); the caller counts the measurement as bad. 0 = clean.
     int32_t dropped;

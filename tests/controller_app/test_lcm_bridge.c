@@ -33,7 +33,7 @@ static void test_bridge__measurement_maps_pose_and_depth(void **state)
     assert_int_equal(m.dropped, 0);
 }
 
-static void test_bridge__repeated_position_fix_is_not_fused(void **state)
+static void test_bridge__repeated_samples_are_not_fused(void **state)
 {
     (void)state;
     /* position valid but not fresh (a 1 Hz fix repeated under 2 Hz measurements) */
@@ -44,6 +44,15 @@ static void test_bridge__repeated_position_fix_is_not_fused(void **state)
     assert_false(m.z_valid);
     assert_false(m.depth_valid); /* NaN depth, bit clear: absent, not bad */
     assert_int_equal(m.dropped, 0);
+    /* a repeated depth sample (valid, not fresh) is not used either */
+    holdfast_measurement_t raw;
+    int k = tm_meas(g_buf, 9, 500000, 12.5, -3.25, 0.75, 4.0, TM_VALID_PH, TM_VALID_PH);
+    assert_true(holdfast_measurement_t_decode(g_buf, 0, k, &raw) == k);
+    raw.fresh &= ~HOLDFAST_MEASUREMENT_T_VALID_DEPTH;
+    k = holdfast_measurement_t_encode(g_buf, 0, TM_BUF, &raw);
+    assert_int_equal(hf_bridge_decode_meas(g_buf, (size_t)k, &m), 0);
+    assert_true(m.z_valid);
+    assert_false(m.depth_valid);
 }
 
 static void test_bridge__nan_in_a_valid_channel_is_dropped_and_flagged(void **state)
@@ -328,7 +337,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bridge__measurement_maps_pose_and_depth),
-        cmocka_unit_test(test_bridge__repeated_position_fix_is_not_fused),
+        cmocka_unit_test(test_bridge__repeated_samples_are_not_fused),
         cmocka_unit_test(test_bridge__nan_in_a_valid_channel_is_dropped_and_flagged),
         cmocka_unit_test(test_bridge__wrong_size_and_foreign_buffers_are_refused),
         cmocka_unit_test(test_bridge__failed_or_unpowered_thruster_is_not_ready),

@@ -17,7 +17,7 @@
 #define TM_VALID_PH (HOLDFAST_MEASUREMENT_T_VALID_POS | HOLDFAST_MEASUREMENT_T_VALID_HEADING)
 
 /// A measurement of pose (x, y, psi) at seq * period_us; valid / fresh bit sets; other channels
-/// absent (NaN, bits clear) except the depth (valid when depth_m is finite).
+/// absent (NaN, bits clear) except the depth (valid and fresh when depth_m is finite).
 static inline int tm_meas(uint8_t *buf, int64_t seq, int64_t period_us, double x, double y,
                           double psi, double depth_m, int32_t valid, int32_t fresh)
 {
@@ -34,7 +34,7 @@ static inline int tm_meas(uint8_t *buf, int64_t seq, int64_t period_us, double x
     m.depth_m = depth_m;
     m.wind_speed_m_s = m.wind_from_body_rad = NAN;
     m.valid = valid | (isfinite(depth_m) ? HOLDFAST_MEASUREMENT_T_VALID_DEPTH : 0);
-    m.fresh = fresh;
+    m.fresh = fresh | (isfinite(depth_m) ? HOLDFAST_MEASUREMENT_T_VALID_DEPTH : 0);
     return holdfast_measurement_t_encode(buf, 0, TM_BUF, &m);
 }
 
