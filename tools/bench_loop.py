@@ -349,15 +349,25 @@ class Bench:
         return r
 
 
+def hist_upper_us(v):
+    """Upper edge of the hf_rt histogram bin holding v us (firmware/port/hf_rt.c): 1 us bins
+    below 1 ms, 100 us bins to 100 ms, then the overflow bin (None: the maximum is reported)."""
+    if v < 1000:
+        return v + 1
+    if v < 100000:
+        return 1000 + ((v - 1000) // 100 + 1) * 100
+    return None
+
+
 def hist_quantiles(lat_us):
     """p50/p99/max of integer-us samples by the rule of hf_rt_hist_quantile_us: the upper edge
-    (v + 1) of the 1 us bin holding the ceil(p n)-th smallest sample, capped at the maximum."""
+    of the bin holding the ceil(p n)-th smallest sample, capped at the maximum."""
     s = sorted(lat_us)
     n = len(s)
 
     def q(p):
-        v = s[max(1, math.ceil(p * n)) - 1]
-        return min(v + 1, s[-1]) if v < 1000 else v  # above 1 ms: not compared bin by bin
+        up = hist_upper_us(s[max(1, math.ceil(p * n)) - 1])
+        return s[-1] if up is None else min(up, s[-1])
     return {"p50_us": q(0.5), "p99_us": q(0.99), "max_us": s[-1], "releases": n}
 
 
