@@ -353,10 +353,10 @@ static void fill_status(hf_ctlapp_t *a, const hf_ctlapp_tick_in_t *ti,
     for (unsigned j = 0; j < HF_DOF; ++j) {
         short_any = short_any || (ran && cs->sat_dir[j] != 0);
     }
-    if (ran && ((cs->alloc_flags & HF_MP_FLAG_SATURATED) != 0U || short_any)) {
+    if (ran && ((cs->alloc_flags & HF_ALLOC_FLAG_SATURATED) != 0U || short_any)) {
         flags |= HOLDFAST_CONTROLLER_STATUS_T_FLAG_SATURATED;
     }
-    if (ran && (cs->alloc_flags & HF_MP_FLAG_UNDERACTUATED) != 0U) {
+    if (ran && (cs->alloc_flags & HF_ALLOC_FLAG_UNDERACTUATED) != 0U) {
         flags |= HOLDFAST_CONTROLLER_STATUS_T_FLAG_UNDERACTUATED;
     }
     if (!in->z_valid) {
@@ -483,7 +483,7 @@ void hf_ctlapp_tick(hf_ctlapp_t *a, const hf_ctlapp_tick_in_t *ti, holdfast_thru
             for (unsigned j = 0; j < HF_DOF; ++j) {
                 short_any = short_any || a->out.st.sat_dir[j] != 0;
             }
-            if ((a->out.st.alloc_flags & HF_MP_FLAG_SATURATED) != 0U || short_any) {
+            if ((a->out.st.alloc_flags & HF_ALLOC_FLAG_SATURATED) != 0U || short_any) {
                 a->count.saturated++;
             }
         }
