@@ -305,16 +305,17 @@ static void print_summary(const options_t *o, const char *vessel_name, double ru
                       "  lockstep          zero replies before the period was known %u, "
                       "period mismatches %u, new runs %u\n",
                       c->before_period, c->period_mismatch, c->restarts);
-    } else {
-        (void)fprintf(f, "  overruns          %llu (releases skipped %llu)\n",
-                      (unsigned long long)g_period.overruns, (unsigned long long)g_period.skipped);
-        (void)fprintf(f,
-                      "  jitter            p50 %u us, p99 %u us, max %u us (release latency, "
-                      "%llu releases)\n",
-                      hf_rt_hist_quantile_us(&g_period.hist, 0.5),
-                      hf_rt_hist_quantile_us(&g_period.hist, 0.99), g_period.hist.max_us,
-                      (unsigned long long)g_period.hist.n);
     }
+    /* lockstep has no periodic release: the counters stay 0 (printed for a uniform summary) */
+    (void)fprintf(f, "  overruns          %llu (releases skipped %llu)%s\n",
+                  (unsigned long long)g_period.overruns, (unsigned long long)g_period.skipped,
+                  o->lockstep ? " (lockstep: ticks follow the measurements)" : "");
+    (void)fprintf(f,
+                  "  jitter            p50 %u us, p99 %u us, max %u us (release latency, "
+                  "%llu releases)\n",
+                  hf_rt_hist_quantile_us(&g_period.hist, 0.5),
+                  hf_rt_hist_quantile_us(&g_period.hist, 0.99), g_period.hist.max_us,
+                  (unsigned long long)g_period.hist.n);
     (void)fprintf(f, "  tick time         p50 %u us, p99 %u us, max %u us\n",
                   hf_rt_hist_quantile_us(&g_tick_hist, 0.5),
                   hf_rt_hist_quantile_us(&g_tick_hist, 0.99), g_tick_hist.max_us);
