@@ -101,6 +101,13 @@ def _detail_table(summ):
                 f"**{'yes' if st['inside_watch_circle'] else 'NO'}**. Window "
                 f"{st['t_first_s']:.0f}-{st['t_last_s']:.0f} s ({st['samples']} samples, warm-up "
                 f"{st['warmup_s']:.0f} s){'; ' + st['note'] if st.get('note') else ''}."]
+        h = st.get("holding")
+        if h:
+            out += ["", f"Mean environment load at the set point (body X, Y, N): "
+                    f"{h['env_load_body'][0] / 1e3:.1f} kN, {h['env_load_body'][1] / 1e3:.1f} kN, "
+                    f"{h['env_load_body'][2] / 1e6:.2f} MN m; the thrusters left "
+                    f"(failed: {h['failed_index'] or 'none'}) can give {h['capacity_ratio']:.2f} x "
+                    f"that: {'holdable' if h['holdable'] else 'NOT holdable'} (docs/statistics.md)."]
     elif summ["mode"] == "track" and "legs" in st:
         out += ["| leg | from -> to (N, E) m | completed | t start-end s | XTE RMS m | XTE max m | "
                 "heading err RMS deg |", "|---|---|---|---|---|---|---|"]
