@@ -165,10 +165,14 @@ def controller_summary(text):
         r["tick_p50_us"], r["tick_p99_us"], r["tick_max_us"] = map(int, m.groups())
     m = re.search(r"jitter\s+p50 (\d+) us, p99 (\d+) us, max (\d+) us .*?(\d+) releases", text)
     if m:
-        r["p50_us"], r["p99_us"], r["max_us"], r["releases"] = map(int, m.groups())
+        r["jitter_p50_us"], r["jitter_p99_us"], r["jitter_max_us"], r["releases"] = \
+            map(int, m.groups())
     m = re.search(r"overruns\s+(\d+) \(releases skipped (\d+)\)", text)
     if m:
         r["overruns"], r["skipped"] = map(int, m.groups())
+    m = re.search(r"measurements rejected (\d+); saturated ticks (\d+)", text)
+    if m:
+        r["meas_rejected"], r["saturated_ticks"] = map(int, m.groups())
     m = re.search(r"ticks\s+(\d+) \(core (\d+)\), final mode (\w+)", text)
     if m:
         r["ticks"], r["core_ticks"], r["final_mode"] = int(m.group(1)), int(m.group(2)), m.group(3)
@@ -209,15 +213,16 @@ class Bench:
         self.runs.setdefault(name, []).append(r)
         if "cyclictest" in r:
             c, y = r["controller"], r["cyclictest"]
-            log(f"{name}: hf-controller p50/p99/max {c.get('p50_us')}/{c.get('p99_us')}/"
-                f"{c.get('max_us')} us ({c.get('releases')} releases, overruns "
+            log(f"{name}: hf-controller p50/p99/max {c.get('jitter_p50_us')}/"
+                f"{c.get('jitter_p99_us')}/{c.get('jitter_max_us')} us ({c.get('releases')} "
+                "releases, overruns "
                 f"{c.get('overruns')}); cyclictest {y['p50_us']}/{y['p99_us']}/{y['max_us']} us "
                 f"({y['releases']})")
             return
         log(f"{name}: " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
                                    for k, v in r.items() if k in (
                                        "wall_s", "p50_us", "p99_us", "max_us", "missed",
-                                       "releases", "overruns")))
+                                       "meas_rejected")))
 
     def start_controller(self, name, extra, cpu=None):
         cmd = [self.ctl, "--vessel", self.vessel, "--lcm-url", LCM_URL] + extra
@@ -336,7 +341,7 @@ class Bench:
             raise RuntimeError(f"controller exit {rc_c}, cyclictest exit {rc_y}: "
                                + self.procs.text(cy, "err")[-300:])
         err = self.procs.text(c, "err")
-        if "not permitted" in err or "not locked" in err:
+        if "running anyway" in err or "not permitted" in err or "not locked" in err:
             raise RuntimeError("hf-controller could not get SCHED_FIFO / mlockall: "
                                + err[-300:])
         r = {"controller": controller_summary(self.procs.text(c)), "hz": hz,
@@ -421,7 +426,7 @@ def make_rows(b):
     for load in ("idle", "loaded"):
         r = (R.get("rt_" + load) or [None])[0]
         for q in ("p50", "p99", "max"):
-            c = r["controller"].get(q + "_us") if r else None
+            c = r["controller"].get(f"jitter_{q}_us") if r else None
             y = r["cyclictest"].get(q + "_us") if r else None
             row(f"loop.rt.{load}.hf_controller.jitter_{q}_us", c, "us",
                 f"loop.rt.{load}.cyclictest.{q}_us", y)
@@ -475,9 +480,11 @@ def write_report(b, rows, t0):
         f"- `loop.rtt.*`: {b.steps} rounds (after 200 untimed) from just before HF_MEAS is "
         "published to the arrival of the HF_CMD with its seq (hf-plant times its reply wait "
         "the same way). `lcm_controller`: `loop_lcm client` (plays hf-plant: HF_THR_FB, HF_MEAS, "
-        "HF_SETPOINT until answered; DP, body origin moving a few metres) against "
+        "HF_SETPOINT until answered; DP, body origin a few metres off the set point) against "
         f"`hf-controller --lockstep` (final mode {rc[0].get('final_mode')}, tick p50/p99 "
-        f"{rc[0].get('tick_p50_us')}/{rc[0].get('tick_p99_us')} us); `lcm_echo`: the same "
+        f"{rc[0].get('tick_p50_us')}/{rc[0].get('tick_p99_us')} us, measurements rejected by "
+        f"the estimator {rc[0].get('meas_rejected')}, saturated ticks "
+        f"{rc[0].get('saturated_ticks')}); `lcm_echo`: the same "
         "client against `loop_lcm echo`; max: controller "
         f"{fmt(lowest(R.get('rtt_ctl'), 'max_us'), 'us')}, echo "
         f"{fmt(lowest(R.get('rtt_echo'), 'max_us'), 'us')}, UDP "

@@ -4,8 +4,8 @@
 ///   loop_lcm client --thrusters K [--url U] [--period-s T] [--n N] [--warmup W]
 ///       plays hf-plant's lockstep role against a controller (the real hf-controller
 ///       --lockstep, or `loop_lcm echo`): per round it publishes HF_THR_FB (K thrusters, all
-///       ready), then HF_MEAS with seq k and sim time k T (a body origin moving a few metres
-///       around the DP set point, so the controller's core does real work), and waits for the
+///       ready), then HF_MEAS with seq k and sim time k T (a body origin a few metres off the
+///       DP set point, so the controller's core does real work), and waits for the
 ///       HF_CMD with the same seq. The DP set point (HF_SETPOINT) goes out with every
 ///       measurement until the first command arrives, as hf-plant publishes its mission. Each
 ///       round is timed from just before the HF_MEAS publication to the arrival of its HF_CMD
@@ -211,16 +211,18 @@ static int64_t round_trip(ctx_t *c, int64_t seq, double period_s, bool mission)
             return -2;
         }
     }
-    /* Body origin 120 m north of the set point, heading 180 deg (the tanker's BLS on target,
-     * as in tanker_env1_all.toml), moving a few metres so that the controller thrusts. */
+    /* Body origin 5 m north and 3 m east of where the BLS is on target (120 m north of it,
+     * heading 180 deg, as in tanker_env1_all.toml), heading 0.01 rad off, each moving by a
+     * little (1 m, 0.005 rad): a standing error, so the controller's core computes and
+     * allocates real thrust; larger swings (3 m) make the estimator reject fixes. */
     const double k = (double)seq;
     holdfast_measurement_t m;
     memset(&m, 0, sizeof m);
     m.sim_time_us = llround(k * period_s * 1e6);
     m.seq = seq;
-    m.pos_ned_m[0] = 120.0 + 3.0 * sin(2.0 * M_PI * k / 400.0);
-    m.pos_ned_m[1] = 2.0 * sin(2.0 * M_PI * k / 300.0);
-    m.heading_rad = wrap_pi(M_PI + 0.02 * sin(2.0 * M_PI * k / 500.0));
+    m.pos_ned_m[0] = 125.0 + 1.0 * sin(2.0 * M_PI * k / 400.0);
+    m.pos_ned_m[1] = 3.0 + 1.0 * sin(2.0 * M_PI * k / 300.0);
+    m.heading_rad = wrap_pi(M_PI + 0.01 + 0.005 * sin(2.0 * M_PI * k / 500.0));
     m.depth_m = NAN;
     m.wind_speed_m_s = NAN;
     m.wind_from_body_rad = NAN;
