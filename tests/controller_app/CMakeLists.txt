@@ -46,7 +46,7 @@ endif()
 
 # End to end (hf-controller against hf-plant over udpm inside `unshare -n`).
 if(TARGET hf-plant)
-  set(cases cli bad_vessel lockstep_closed_loop sigterm_stops_thrust refused_set_point
+  set(cases cli bad_vessel lockstep_closed_loop rov_track_lockstep sigterm_stops_thrust refused_set_point
             thruster_fault realtime sigint_realtime realtime_not_permitted)
   if(heapcount)
     list(APPEND cases heap_steady_state heap_steady_state_realtime)

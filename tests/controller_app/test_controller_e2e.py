@@ -6,6 +6,9 @@
   lockstep_closed_loop  600 s of [DP-tanker] Env-I against hf-plant --lockstep: every
                         measurement answered on time (hf-plant's counters), every command
                         finite and within the vessel file's ratings, the BLS kept in the circle
+  rov_track_lockstep    [ROV-Walsh] track over LCM (rov_track_all, 10 Hz): waypoints and TRACK
+                        taken from the plant's mission, Walsh allocation, depth loop on the
+                        vertical thrusters; every command answered, finite and within ratings
   sigterm_stops_thrust  SIGTERM while thrusting: one last all-zero command, exit 0, summary
   refused_set_point     a set point 10 km away is refused and counted; DP stays on the old one
   thruster_fault        a thruster failed over HF_FAULT: the command answering the first
@@ -264,6 +267,38 @@ def case_lockstep_closed_loop(ctl, plant, heap, ck, argv):
     # from seq 2 on; seq 0 is answered before the period is known
     ck("ticks             1201 (core 1199)" in co, "controller summary: 1201 ticks, 1199 in the core")
     print(f"figures: plant {s}; commands {len(bus.cmds)}; status {len(bus.status)}")
+
+
+def case_rov_track_lockstep(ctl, plant, heap, ck, argv):
+    if (rc := in_netns(argv)) is not None:
+        sys.exit(rc)
+    rov = os.path.join(ROOT, "config/vessels/rov_ukwial.toml")
+    bus = Bus()
+    c = subprocess.Popen([ctl, "--vessel", rov, "--lcm-url", URL, "--lockstep", "--duration",
+                          "120"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    bus.pump(0.3)
+    p = start_plant(plant, ["--lockstep", "--duration", "120"],
+                    os.path.join(ROOT, "config/scenarios/rov_track_all.toml"))
+    (co, ce, crc), (po, pe, prc) = pump_until_exit(bus, [c, p], 200)
+    show("hf-controller", co, ce, crc)
+    show("hf-plant", po, pe, prc)
+    ck(crc == 0 and prc == 0, "both exit 0")
+    s = plant_numbers(po)
+    got = tuple(s.get(k) for k in ("received", "used", "missed", "late", "unmatched", "wrong_size"))
+    ck(got == (1200, 1200, 0, 0, 0, 0), f"plant: 1200 commands used, none missed / late: {got}")
+    ck("waypoints 1" in co and "refused inputs    set points 0, waypoints/track 0" in co,
+       "the plant's waypoints and TRACK request accepted")
+    st = [m for m in bus.status if m.seq >= 0]
+    ck(st and st[-1].mode == bus.h.controller_status_t.MODE_TRACK, "status: TRACK mode")
+    ck(st and all(m.alloc_method == bus.h.controller_status_t.ALLOC_WALSH for m in st),
+       "status: Walsh allocation")
+    legs = sorted({m.waypoint_index for m in st})
+    ck(len(legs) >= 2, f"the track advances through waypoints {legs}")
+    rat = ratings(rov)
+    ck(all(cmd_within_ratings(x, rat) for x in bus.cmds), f"all {len(bus.cmds)} commands within ratings")
+    vert = [i for i, r in enumerate(rat) if r[0] == "vertical"]
+    ck(vert and any(any(abs(x.thrust_N[i]) > 1.0 for i in vert) for x in bus.cmds),
+       f"the depth loop drives the vertical thrusters {vert}")
 
 
 def case_sigterm_stops_thrust(ctl, plant, heap, ck, argv):
