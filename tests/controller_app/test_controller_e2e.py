@@ -502,14 +502,16 @@ def case_heap_steady_state_realtime(ctl, plant, heap, ck, argv):
     if (rc := in_netns(argv)) is not None:
         sys.exit(rc)
     rov = os.path.join(ROOT, "config/vessels/rov_ukwial.toml")
-    # 1 kHz for up to 20 s; the window starts after 3000 ticks (3 s: the plant, started 0.3 s
-    # after the controller, has published on every channel by then) and needs 10^4 more
+    # 1 kHz for 25 s; the window starts after 3000 ticks (3 s: the plant, started 0.3 s after
+    # the controller, has published on every channel by then) and needs 10^4 more: releases
+    # skipped by overruns on a loaded machine leave a wide margin
     env = dict(os.environ, HF_HEAP_WARMUP_TICKS="3000")
     c = subprocess.Popen([heap, "--vessel", rov, "--lcm-url", URL, "--rate-hz", "1000",
-                          "--duration", "20", "--quiet"],
+                          "--duration", "25", "--quiet"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     time.sleep(0.3)
-    p = start_plant(plant, ["--duration", "19"], os.path.join(ROOT, "config/scenarios/rov_track_all.toml"))
+    p = start_plant(plant, ["--duration", "24"],
+                    os.path.join(ROOT, "config/scenarios/rov_track_all.toml"))
     po, pe = p.communicate(timeout=120)
     co, ce = c.communicate(timeout=60)
     show("hf-controller-heapcount", co, ce, c.returncode)
