@@ -439,28 +439,15 @@ void hf_ctlapp_tick(hf_ctlapp_t *a, const hf_ctlapp_tick_in_t *ti, holdfast_thru
         a->prev_sim_us = a->meas.sim_time_us;
     }
 
-    /* Input of this tick: the newest measurement, fused once. */
+    /* Input of this tick: the newest measurement, fused once; readiness and angles. */
     hf_controller_input_t in;
-    memset(&in, 0, sizeof(in));
-    in.timestamp_us = ti->now_us;
-    if (fresh) {
-        in.z_valid = a->meas.z_valid;
-        in.depth_valid = a->meas.depth_valid;
-        for (unsigned j = 0; j < HF_DOF; ++j) {
-            in.z[j] = a->meas.z[j];
-        }
-        in.depth_m = a->meas.depth_m;
-    }
-    const hf_mask_t ready = a->have_fb ? (a->fb.ready & a->all) : a->all;
+    hf_bridge_make_input(fresh ? &a->meas : NULL, a->have_fb ? &a->fb : NULL, a->vessel.n_thrusters,
+                         ti->now_us, &in);
+    const hf_mask_t ready = in.ready;
     if (ready != a->ready) {
         a->count.ready_changes++;
     }
     a->ready = ready;
-    in.ready = ready;
-    in.angles_valid = a->have_fb && a->fb.angles_valid;
-    for (uint32_t i = 0; i < HF_MAX_THRUSTERS; ++i) {
-        in.angle_rad[i] = in.angles_valid ? a->fb.angle_rad[i] : HF_R(0.0);
-    }
     a->meas_new = false;
 
     bool ran = false;

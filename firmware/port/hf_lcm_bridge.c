@@ -135,6 +135,30 @@ int hf_bridge_decode_feedback(const void *buf, size_t len, uint32_t n_thr, hf_br
     return 0;
 }
 
+void hf_bridge_make_input(const hf_bridge_meas_t *meas, const hf_bridge_fb_t *fb, uint32_t n_thr,
+                          int64_t timestamp_us, hf_controller_input_t *in)
+{
+    memset(in, 0, sizeof(*in));
+    in->timestamp_us = timestamp_us;
+    if (n_thr > HF_MAX_THRUSTERS) {
+        n_thr = HF_MAX_THRUSTERS;
+    }
+    const hf_mask_t all = n_thr >= 32U ? 0xffffffffU : (((hf_mask_t)1U << n_thr) - 1U);
+    if (meas != NULL) {
+        in->z_valid = meas->z_valid;
+        in->depth_valid = meas->depth_valid;
+        for (unsigned j = 0; j < HF_DOF; ++j) {
+            in->z[j] = meas->z_valid ? meas->z[j] : (hf_real_t)0.0;
+        }
+        in->depth_m = meas->depth_valid ? meas->depth_m : (hf_real_t)0.0;
+    }
+    in->ready = fb != NULL ? (fb->ready & all) : all;
+    in->angles_valid = fb != NULL && fb->angles_valid;
+    for (uint32_t i = 0; i < HF_MAX_THRUSTERS; ++i) {
+        in->angle_rad[i] = (in->angles_valid && i < n_thr) ? fb->angle_rad[i] : (hf_real_t)0.0;
+    }
+}
+
 int hf_bridge_decode_setpoint(const void *buf, size_t len, hf_bridge_setpoint_t *out)
 {
     if (out == NULL) {

@@ -102,6 +102,13 @@ typedef struct {
 /// or NULL arguments).
 int hf_bridge_decode_feedback(const void *buf, size_t len, uint32_t n_thr, hf_bridge_fb_t *out);
 
+/// The core's input for one tick from the decoded messages (pure): z / depth from `meas` (NULL:
+/// no new measurement this tick, predict only), readiness and angles from `fb` (NULL: no
+/// feedback yet, every one of the n_thr thrusters ready, angles not valid). Bits beyond n_thr
+/// are cleared. timestamp_us is copied.
+void hf_bridge_make_input(const hf_bridge_meas_t *meas, const hf_bridge_fb_t *fb, uint32_t n_thr,
+                          int64_t timestamp_us, hf_controller_input_t *in);
+
 /// A set point request; NaN = "keep the present value" (see setpoint_t).
 typedef struct {
     hf_bridge_mode_t mode;

@@ -136,6 +136,37 @@ static void test_bridge__failed_or_unpowered_thruster_is_not_ready(void **state)
     assert_int_equal(f.ready, 0x19);
 }
 
+static void test_bridge__core_input_from_measurement_and_feedback(void **state)
+{
+    (void)state;
+    hf_controller_input_t in;
+    /* nothing received yet: predict only, all thrusters ready */
+    hf_bridge_make_input(NULL, NULL, 6, 77, &in);
+    assert_false(in.z_valid || in.depth_valid || in.angles_valid);
+    assert_int_equal(in.ready, 0x3f);
+    assert_int_equal(in.timestamp_us, 77);
+    /* from bytes to the core's input */
+    int n = tm_meas(g_buf, 4, 500000, 3.0, 4.0, -1.0, 2.5, TM_VALID_PH, TM_VALID_PH);
+    hf_bridge_meas_t m;
+    assert_int_equal(hf_bridge_decode_meas(g_buf, (size_t)n, &m), 0);
+    int32_t flags[6] = {0, 0, HOLDFAST_THRUSTER_FEEDBACK_T_FAULT_POWER_LOST, 0, 0, 0};
+    n = tm_feedback(g_buf, 6, flags);
+    hf_bridge_fb_t f;
+    assert_int_equal(hf_bridge_decode_feedback(g_buf, (size_t)n, 6, &f), 0);
+    f.ready |= 0xc0U; /* stray bits beyond the vessel's thrusters are cleared */
+    hf_bridge_make_input(&m, &f, 6, 0, &in);
+    assert_true(in.z_valid && in.z[0] == 3.0 && in.z[1] == 4.0 && in.z[2] == -1.0);
+    assert_true(in.depth_valid && in.depth_m == 2.5);
+    assert_int_equal(in.ready, 0x3b);
+    assert_true(in.angles_valid);
+    /* a NaN-flagged position gives no pose input at all (not a zero pose) */
+    n = tm_meas(g_buf, 5, 500000, NAN, 4.0, -1.0, NAN, TM_VALID_PH, TM_VALID_PH);
+    assert_int_equal(hf_bridge_decode_meas(g_buf, (size_t)n, &m), 0);
+    hf_bridge_make_input(&m, NULL, 6, 0, &in);
+    assert_false(in.z_valid);
+    assert_false(in.depth_valid);
+}
+
 static void test_bridge__set_point_content_checks(void **state)
 {
     (void)state;
@@ -341,6 +372,7 @@ int main(void)
         cmocka_unit_test(test_bridge__nan_in_a_valid_channel_is_dropped_and_flagged),
         cmocka_unit_test(test_bridge__wrong_size_and_foreign_buffers_are_refused),
         cmocka_unit_test(test_bridge__failed_or_unpowered_thruster_is_not_ready),
+        cmocka_unit_test(test_bridge__core_input_from_measurement_and_feedback),
         cmocka_unit_test(test_bridge__set_point_content_checks),
         cmocka_unit_test(test_bridge__waypoint_content_checks),
         cmocka_unit_test(test_bridge__command_carries_thrust_rpm_angle_and_ready_mask),
