@@ -8,8 +8,8 @@ if(HF_CORE_CLI_SOURCES)
 endif()
 
 # hf-controller: the controller process on LCM (docs/controller.md). Needs hf_lcm_bridge, which
-# is defined at the end of the top-level directory (after lcm_types/), so this is too; built
-# only where LCM is found. HF_CONTROLLER_APP_SOURCES is also used by tests/controller_app.
+# is defined at the end of the top-level directory (firmware/port/CMakeLists.txt), so this is
+# too (scheduled after it); built only where LCM is found. HF_CONTROLLER_APP_SOURCES is also used by tests/controller_app.
 set(HF_CONTROLLER_APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/hf_controller_main.c
                               ${CMAKE_CURRENT_SOURCE_DIR}/hf_controller_app.c
     CACHE INTERNAL "hf-controller sources")

@@ -18,9 +18,9 @@ hf_target_warnings(hf_rt)
 target_include_directories(hf_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 # hf_lcm_bridge: hf-controller's LCM codec and transport. It needs the generated C types
-# (hf_lcm_c, from lcm_types/, which the top level adds after firmware/ and only where LCM is
-# found), so the target is defined at the end of the top-level directory, and only if hf_lcm_c
-# exists then.
+# (hf_lcm_c, from lcm_types/, which exists only where LCM is found), so the target is defined at
+# the end of the top-level directory, whatever the order of lcm_types/ and firmware/ there, and
+# only if hf_lcm_c exists then.
 function(hf_port_add_lcm_bridge)
   if(NOT TARGET hf_lcm_c)
     message(STATUS "hf_lcm_bridge: no LCM types (hf_lcm_c), not building the LCM bridge")
