@@ -12,11 +12,12 @@ set_tests_properties(test_sim__statistics PROPERTIES TIMEOUT 120)
 # pipeline case runs two short scenarios in parallel network namespaces against the stub
 # controller (tests/sim/stub_controller.py), so it needs hf-plant and the Python types.
 if(TARGET hf-plant AND HF_LCM_PYTHON_DIR)
-  foreach(case checks recorder elf cli pipeline)
+  foreach(case checks recorder elf cli pipeline qemu)
     add_test(NAME test_sim__tool_${case}
              COMMAND ${HF_PYTHON} ${here}/test_sim_tool.py ${case} ${CMAKE_BINARY_DIR})
     set_tests_properties(test_sim__tool_${case} PROPERTIES
-                         ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}" TIMEOUT 600)
+                         ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}" TIMEOUT 600
+                         SKIP_RETURN_CODE 77)
   endforeach()
 endif()
 

@@ -6,6 +6,7 @@
               shaft-speed step beyond the rate limit, and a failed thruster still commanded
   recorder    the lossless LCM recorder's datagram decoder (short and fragmented messages)
   elf         the aarch64 ELF detection (header bytes) that decides on qemu-aarch64-static
+  qemu        an aarch64 controller runs under qemu-aarch64-static -L / (an aarch64 stand-in)
   cli         bad command lines are refused (exit 2), a missing scenario is named (exit 1)
   pipeline    two scenarios in parallel (--jobs 2), each in its own network namespace, with
               tests/sim/stub_controller.py as the controller: every output is written, the
@@ -183,10 +184,52 @@ def sim(args, **kw):
     return p
 
 
+def case_qemu(ck, build):
+    """--controller with an aarch64 ELF runs it under qemu-aarch64-static -L / (the plant stays
+    native). The controller here is tests/sim/data/fake_aarch64_controller.c, compiled for
+    aarch64 now: it opens the LCM port, prints its arguments and answers nothing, so the plant
+    stops after 10 reply timeouts (exit 3) and tools/sim reports the run as not finished."""
+    import shutil as sh
+    gcc = sh.which("aarch64-linux-gnu-gcc")
+    if not (gcc and sh.which("qemu-aarch64-static")):
+        print("SKIP: no aarch64-linux-gnu-gcc or qemu-aarch64-static")
+        sys.exit(77)
+    d = os.path.join(build, "tests/sim/out/qemu")
+    sh.rmtree(d, ignore_errors=True)
+    os.makedirs(d)
+    exe = os.path.join(d, "fake-controller-aarch64")
+    p = subprocess.run([gcc, "-O1", "-o", exe, os.path.join(HERE, "data/fake_aarch64_controller.c")],
+                       capture_output=True, text=True)
+    if not ck(p.returncode == 0, f"aarch64 stand-in compiled {p.stderr[-300:]}"):
+        return
+    ck(hrun.is_aarch64_elf(exe), "it is an aarch64 ELF")
+    sc = os.path.join(ROOT, "config/scenarios/rov_track03_all.toml")
+    out = os.path.join(d, "run")
+    p = sim([sc, "--build", build, "--controller", exe, "--out", out, "--duration", "5",
+             "--reply-timeout", "0.05", "--no-report", "--quiet"])
+    ck(p.returncode == 1, "the run did not finish (nobody answered): exit 1")
+    with open(os.path.join(out, "procs.json")) as f:
+        procs = json.load(f)
+    cmd = procs["controller_cmd"]
+    ck(cmd[:3] == ["qemu-aarch64-static", "-L", "/"] and cmd[3] == exe,
+       f"controller started as qemu-aarch64-static -L / EXE: {cmd[:4]}")
+    ck(procs["plant_cmd"][0].endswith("hf-plant") and not hrun.is_aarch64_elf(procs["plant_cmd"][0]),
+       "the plant ran natively")
+    with open(os.path.join(out, "controller.out")) as f:
+        text = f.read()
+    ck("fake aarch64 controller: --vessel" in text and "--lockstep" in text,
+       "the emulated controller ran with --vessel ... --lockstep")
+    ck("stopped by SIGTERM" in text and procs["controller_rc"] == 0, "and stopped on SIGTERM, exit 0")
+    with open(os.path.join(out, "summary.json")) as f:
+        s = json.load(f)
+    ck(s["controller_emulated"] is True and s["plant"]["exit_code"] == 3 and
+       s["plant"]["stopped_no_controller"], "summary: emulated, plant stopped (exit 3)")
+
+
 def case_cli(ck, build):
     sc = os.path.join(ROOT, "config/scenarios/rov_track03_all.toml")
     for bad in (["--duration", "-1"], ["--duration", "nan"], ["--jobs", "0"], ["--warmup", "-5"],
-                ["--bogus"]):
+                ["--reply-timeout", "0"], ["--bogus"]):
         p = sim([sc, "--build", build] + bad)
         ck(p.returncode == 2, f"{' '.join(bad)}: exit 2")
     p = sim([os.path.join(ROOT, "config/scenarios/missing.toml"), "--build", build])
@@ -265,7 +308,7 @@ def main(argv):
     case, build = argv[1], os.path.abspath(argv[2])
     ck = Check()
     cases = {"checks": case_checks, "elf": case_elf, "cli": case_cli, "pipeline": case_pipeline,
-             "recorder": case_recorder}
+             "recorder": case_recorder, "qemu": case_qemu}
     if case not in cases:
         print(f"unknown case {case}")
         return 2

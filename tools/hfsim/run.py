@@ -96,6 +96,7 @@ class Plan:
         self.report = not args.no_report
         self.extra_ctrl_args = shlex.split(args.controller_args or "")
         self.logger = getattr(args, "logger", "recorder") or "recorder"
+        self.reply_timeout = getattr(args, "reply_timeout", None)
 
     def failures(self):
         """The scenario's [[failure]] entries with the thruster indices they hit."""
@@ -224,6 +225,8 @@ def run_inner(plan):
                  "--duration", repr(plan.duration_s), "--quiet"]
     if not plan.realtime:
         plant_cmd.insert(3, "--lockstep")
+    if plan.reply_timeout is not None:
+        plant_cmd += ["--reply-timeout", repr(plan.reply_timeout)]
     res["plant_cmd"] = plant_cmd
     t0 = time.monotonic()
     plant = subprocess.Popen(plant_cmd, stdout=files["plant.out"], stderr=files["plant.err"])
@@ -546,6 +549,8 @@ def parse_args(argv):
                     "[statistics] warmup_s, else 3600 for DP, 0 for a track)")
     ap.add_argument("--window", type=float, help="statistics window, s (default scenario "
                     "[statistics] window_s, else 10800)")
+    ap.add_argument("--reply-timeout", type=float, help="the plant's lockstep reply timeout, "
+                    "wall-clock s (default: the scenario's reply_timeout_s)")
     ap.add_argument("--no-report", action="store_true", help="summary.json only, no plots")
     ap.add_argument("--logger", choices=("recorder", "lcm-logger"), default="recorder",
                     help="what writes lcm.log: tools/hfsim/recorder.py (default, lossless) or the "
@@ -553,10 +558,11 @@ def parse_args(argv):
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     ap.add_argument("--inner", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
-    for k in ("duration", "warmup", "window"):
+    for k in ("duration", "warmup", "window", "reply_timeout"):
         v = getattr(a, k)
-        if v is not None and (not math.isfinite(v) or v < 0 or (k == "duration" and v == 0)):
-            ap.error(f"--{k} must be a finite number {'> 0' if k == 'duration' else '>= 0'}")
+        pos = k in ("duration", "reply_timeout")
+        if v is not None and (not math.isfinite(v) or v < 0 or (pos and v == 0)):
+            ap.error(f"--{k.replace('_', '-')} must be a finite number {'> 0' if pos else '>= 0'}")
     if a.jobs < 1:
         ap.error("--jobs must be >= 1")
     multi = len(a.scenarios) > 1
@@ -590,7 +596,8 @@ def main(argv=None):
                 return 1
     # one inner command line per scenario: the same options, that scenario only
     opts = []
-    for k in ("duration", "warmup", "window", "controller", "controller_args", "build", "logger"):
+    for k in ("duration", "warmup", "window", "controller", "controller_args", "build", "logger",
+              "reply_timeout"):
         v = getattr(a, k)
         if v is not None:
             opts += [f"--{k.replace('_', '-')}", str(v) if not isinstance(v, float) else repr(v)]
