@@ -56,7 +56,7 @@ def load_log(path, n_thr):
     stat = {"seq": [], "t_us": [], "tau_demand": [], "tau_alloc": [], "tau_integral": [],
             "flags": [], "avail": [], "wp": [], "cp_dist": [], "tick_us": [], "n_sat": [],
             "n_over": [], "n_bad": [], "mode": [], "core_status": [], "order": []}
-    fb = {"t_idx": [], "faults": [], "thrust": [], "order": []}
+    fb = {"faults": [], "thrust": [], "order": []}
     log = lcm.EventLog(path, "r")
     for i, ev in enumerate(log):
         counts[ev.channel] = counts.get(ev.channel, 0) + 1
@@ -98,9 +98,7 @@ def load_log(path, n_thr):
     def arr(d):
         out = {}
         for k, v in d.items():
-            if k == "t_idx":
-                continue
-            out[k] = np.asarray(v, dtype=float if k not in ("order",) else np.int64)
+            out[k] = np.asarray(v, dtype=np.int64 if k == "order" else float)
         return out
 
     return {"counts": counts, "cmd": arr(cmd), "status": arr(stat), "fb": arr(fb)}

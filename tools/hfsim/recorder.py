@@ -18,7 +18,6 @@ seqno, u32 message size, u32 fragment offset, u16 fragment number, u16 fragment 
 fragment 0 carries the channel name before its data. LCM_SELF_TEST is recorded like any
 channel.
 """
-import os
 import re
 import select
 import signal

@@ -331,9 +331,10 @@ def command_checks(plan, log):
     aa = np.where(np.isfinite(ang), ang, 0.0)
     over |= steer & ((aa < lo - 1e-9) | (aa > hi + 1e-9))
     out["out_of_rating_commands"] = int(np.count_nonzero(over.any(axis=1)))
-    out["max_thrust_fraction"] = [float(np.max(np.where(ff >= 0, ff / fwd,
-                                                        -ff / np.maximum(rev, 1e-9))[:, i]))
-                                  if rev[i] > 0 or True else None for i in range(n)]
+    # commanded thrust / rating in its direction (a reverse command on a non-reversible
+    # thruster, rating 0, shows as a huge fraction; it is counted out of rating above)
+    frac = np.where(ff >= 0, ff / fwd, -ff / np.maximum(rev, 1e-9))
+    out["max_thrust_fraction"] = [float(np.max(frac[:, i])) for i in range(n)]
     # commanded shaft speed: rpm if finite, else from thrust = k n|n|
     k = np.array([t["k_N_s2"] for t in thr])
     rpm_c = np.where(np.isfinite(rpm), rpm, 60.0 * np.sign(ff) * np.sqrt(np.abs(ff) / k))
