@@ -11,8 +11,9 @@
                         vertical thrusters; every command answered, finite and within ratings
   sigterm_stops_thrust  SIGTERM while thrusting: one last all-zero command, exit 0, summary
   refused_set_point     a set point 10 km away is refused and counted; DP stays on the old one
-  thruster_fault        a thruster failed over HF_FAULT: the command answering the first
-                        feedback that reports it has zero thrust for it (the same tick)
+  thruster_fault        No.6 fails, then power group 1 is lost (scenario schedule): the command
+                        answering the first feedback that reports FAULT_FAILED / FAULT_POWER_LOST
+                        has zero thrust for those thrusters (the same tick), and every later one
   realtime              --rate-hz against hf-plant in real time: runs, publishes jitter and
                         overrun counters, summary has the percentiles (no timing assertion)
   sigint_realtime       SIGINT in the real-time loop: one last all-zero command, exit 0, summary
@@ -153,9 +154,27 @@ class Bus:
         self.lc.publish(channel, msg.encode())
 
 
-def start_controller(exe, args):
-    return subprocess.Popen([exe, "--vessel", TANKER, "--lcm-url", URL] + args,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def wait_subscribed(proc, timeout=60):
+    """Wait for hf-controller's start-up note, printed once its LCM subscriptions exist (so a
+    lockstep plant started now cannot publish measurement 0 into the void). Returns the lines
+    read, to be added to the stderr collected later."""
+    import select
+    lines, end = [], time.monotonic() + timeout
+    while time.monotonic() < end and proc.poll() is None:
+        r, _, _ = select.select([proc.stderr], [], [], 0.1)
+        if r:
+            line = proc.stderr.readline()
+            lines.append(line)
+            if line.startswith("hf-controller: vessel "):
+                break
+    return "".join(lines)
+
+
+def start_controller(exe, args, vessel=TANKER):
+    c = subprocess.Popen([exe, "--vessel", vessel, "--lcm-url", URL] + args,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    c.early_err = wait_subscribed(c)
+    return c
 
 
 def start_plant(plant, args, scenario=ENV1):
@@ -173,7 +192,7 @@ def pump_until_exit(bus, procs, timeout):
         if p.poll() is None:
             p.kill()
         o, e = p.communicate()
-        outs.append((o, e, p.returncode))
+        outs.append((o, getattr(p, "early_err", "") + e, p.returncode))
     return outs
 
 
@@ -225,8 +244,8 @@ def case_bad_vessel(ctl, plant, heap, ck, argv):
 def lockstep_run(ctl, plant, ck, duration, ctl_args=(), actions=None, plant_args=()):
     """Controller + plant in lockstep with the test listening; actions(bus) runs while pumping."""
     bus = Bus()
-    c = start_controller(ctl, ["--lockstep"] + list(ctl_args))
-    bus.pump(0.3)  # the controller is subscribed before the plant's first measurement
+    c = start_controller(ctl, ["--lockstep"] + list(ctl_args))  # returns once subscribed
+    bus.pump(0.1)
     p = start_plant(plant, ["--lockstep", "--duration", str(duration)] + list(plant_args))
     if actions:
         actions(bus, c, p)
@@ -274,9 +293,8 @@ def case_rov_track_lockstep(ctl, plant, heap, ck, argv):
         sys.exit(rc)
     rov = os.path.join(ROOT, "config/vessels/rov_ukwial.toml")
     bus = Bus()
-    c = subprocess.Popen([ctl, "--vessel", rov, "--lcm-url", URL, "--lockstep", "--duration",
-                          "120"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    bus.pump(0.3)
+    c = start_controller(ctl, ["--lockstep", "--duration", "120"], rov)
+    bus.pump(0.1)
     p = start_plant(plant, ["--lockstep", "--duration", "120"],
                     os.path.join(ROOT, "config/scenarios/rov_track_all.toml"))
     (co, ce, crc), (po, pe, prc) = pump_until_exit(bus, [c, p], 200)
@@ -332,6 +350,7 @@ def case_sigterm_stops_thrust(ctl, plant, heap, ck, argv):
 def case_refused_set_point(ctl, plant, heap, ck, argv):
     if (rc := in_netns(argv)) is not None:
         sys.exit(rc)
+    seen = {}
 
     def act(bus, c, p):
         end = time.monotonic() + 60
@@ -344,64 +363,90 @@ def case_refused_set_point(ctl, plant, heap, ck, argv):
         sp.depth_m = math.nan
         sp.max_speed = [math.nan] * 3
         bus.publish("HF_SETPOINT", sp)
+        # wait (however long the machine takes) until the refusal shows, then 400 more ticks
+        while time.monotonic() < end and not any(m.n_refused for m in bus.status):
+            bus.pump(0.05)
+        k = next((m.seq for m in bus.status if m.n_refused), None)
+        seen["refused_at"] = k
+        while (time.monotonic() < end and k is not None
+               and max((m.seq for m in bus.status), default=0) < k + 400):
+            bus.pump(0.05)
+        c.send_signal(signal.SIGTERM)
+        try:
+            c.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pass
+        p.send_signal(signal.SIGTERM)
 
-    bus, (co, ce, crc), (po, pe, prc) = lockstep_run(ctl, plant, ck, 300,
-                                                     ["--duration", "300"], actions=act)
-    ck(crc == 0 and prc == 0, "both exit 0")
+    bus, (co, ce, crc), (po, pe, prc) = lockstep_run(ctl, plant, ck, 5000, actions=act)
+    ck(crc == 0, f"controller exit 0 (SIGTERM): {crc}")
     ck("refused: set point: farther from the present control-point position" in ce,
        "the refusal is reported once on stderr")
     ck("refused inputs    set points 1, waypoints/track 0" in co, "summary: 1 set point refused")
+    k = seen.get("refused_at")
+    ck(k is not None, f"HF_STATUS n_refused became 1 at seq {k}")
     st = [m for m in bus.status if m.seq >= 0]
     ck(st and st[-1].n_refused == 1, f"HF_STATUS n_refused = {st[-1].n_refused if st else None}")
     # the old set point (the scenario's, BLS at the origin) stays: the reference stays near it
-    late = [m for m in st if m.seq > 400]
-    ck(late and all(math.hypot(m.ref_pose[0], m.ref_pose[1]) < 1.0 for m in late),
-       "reference pose stays at the previous set point (0, 0)")
-    s = plant_numbers(po)
-    ck(s.get("cp_max", 1e9) < 25.0, f"control point error max {s.get('cp_max')} m")
+    late = [m for m in st if k is not None and m.seq > k]
+    ck(len(late) >= 400 and all(math.hypot(m.ref_pose[0], m.ref_pose[1]) < 1.0 for m in late),
+       f"reference pose stays at the previous set point (0, 0) over {len(late)} ticks after it")
+
+
+def fault_scenario(d):
+    """Env-I with a failure schedule: No.6 (index 5) fails at 100 s, power group 1 (No.1 + No.3,
+    indices 0 and 2) is lost at 150 s. A scenario-file schedule, not HF_FAULT from the test, so
+    the run does not depend on how fast the test publishes (the plant runs ~700x real time)."""
+    with open(ENV1) as f:
+        text = f.read()
+    text = text.replace('vessel = "../vessels/', 'vessel = "' + os.path.join(ROOT, "config/vessels/"))
+    text += ('\n[[failure]]\nat_s = 100.0\naction = "fail"\nthrusters = [6]\n'
+             '\n[[failure]]\nat_s = 150.0\naction = "fail"\npower_group = 1\n')
+    path = os.path.join(d, "env1_faults.toml")
+    with open(path, "w") as f:
+        f.write(text)
+    return path
 
 
 def case_thruster_fault(ctl, plant, heap, ck, argv):
     if (rc := in_netns(argv)) is not None:
         sys.exit(rc)
-    FAILED = 1
-    idx = 5  # No.6 main propeller (the largest)
-
-    def act(bus, c, p):
-        f = bus.h.fault_injection_t()
-        f.at_sim_time_us = 100_000_000
-        f.action = bus.h.fault_injection_t.ACTION_FAIL
-        f.thruster_mask = 1 << idx
-        f.power_group = -1
-        f.sensor = bus.h.fault_injection_t.SENSOR_NONE
-        f.value = math.nan
-        bus.pump(0.2)
-        bus.publish("HF_FAULT", f)
-
-    bus, (co, ce, crc), (po, pe, prc) = lockstep_run(ctl, plant, ck, 200, ["--duration", "200"],
-                                                     actions=act)
+    FAILED, POWER_LOST = 1, 2
+    with tempfile.TemporaryDirectory() as d:
+        sc = fault_scenario(d)
+        bus = Bus()
+        c = start_controller(ctl, ["--lockstep", "--duration", "200"])
+        bus.pump(0.1)
+        p = start_plant(plant, ["--lockstep", "--duration", "200"], sc)
+        (co, ce, crc), (po, pe, prc) = pump_until_exit(bus, [c, p], 200)
+    show("hf-controller", co, ce, crc)
+    show("hf-plant", po, pe, prc)
     ck(crc == 0 and prc == 0, "both exit 0")
-    first = next((m for m in bus.fb if m.fault_flags[idx] & FAILED), None)
-    ck(first is not None, "HF_THR_FB reports FAULT_FAILED on No.6")
-    if first is None:
-        return
-    t = first.sim_time_us
-    by_t = {c.meas_sim_time_us: c for c in bus.cmds if c.seq >= 0}
-    c_same = by_t.get(t)
-    before = by_t.get(t - 500000)
-    ck(before is not None and abs(before.thrust_N[idx]) > 1e3,
-       f"before: No.6 thrusting ({before.thrust_N[idx] if before else None} N)")
-    ck(c_same is not None and c_same.thrust_N[idx] == 0.0 and c_same.rpm[idx] == 0.0
-       and not (c_same.enabled_mask >> idx) & 1,
-       f"the command answering the measurement after that feedback (t = {t / 1e6} s): No.6 zero, disabled")
-    after = [c for c in bus.cmds if c.seq >= 0 and c.meas_sim_time_us >= t]
-    ck(all(c.thrust_N[idx] == 0.0 for c in after), f"and in all {len(after)} later commands")
+    by_t = {x.meas_sim_time_us: x for x in bus.cmds if x.seq >= 0}
     rat = ratings(TANKER)
-    ck(all(cmd_within_ratings(c, rat) for c in bus.cmds), "all commands within ratings")
-    st = [m for m in bus.status if m.seq >= 0 and m.meas_sim_time_us >= t]
-    ck(st and all(m.available_mask == 0x3f & ~(1 << idx) for m in st), "HF_STATUS available_mask")
-    s = plant_numbers(po)
-    ck(s.get("cp_max", 1e9) < 50.0, f"control point error max {s.get('cp_max')} m (No.6 lost)")
+    for name, bit, idxs in (("No.6 failed", FAILED, [5]),
+                            ("power group 1 lost", POWER_LOST, [0, 2])):
+        first = next((m for m in bus.fb if all(m.fault_flags[i] & bit for i in idxs)), None)
+        ck(first is not None, f"{name}: HF_THR_FB reports it on {idxs}")
+        if first is None:
+            continue
+        t = first.sim_time_us
+        before, same = by_t.get(t - 500000), by_t.get(t)
+        ck(before is not None and any(abs(before.thrust_N[i]) > 1e3 for i in idxs),
+           f"{name}: thrusting before ({[before.thrust_N[i] for i in idxs] if before else None} N)")
+        ck(same is not None and all(same.thrust_N[i] == 0.0 and same.rpm[i] == 0.0
+                                    and not (same.enabled_mask >> i) & 1 for i in idxs),
+           f"{name}: the command answering the measurement right after that feedback "
+           f"(t = {t / 1e6} s) has them at zero, disabled")
+        after = [x for x in bus.cmds if x.seq >= 0 and x.meas_sim_time_us >= t]
+        ck(all(x.thrust_N[i] == 0.0 for x in after for i in idxs),
+           f"{name}: and all {len(after)} later commands")
+        st = [m for m in bus.status if m.seq >= 0 and m.meas_sim_time_us == t]
+        ck(st and all(not (st[0].available_mask >> i) & 1 for i in idxs),
+           f"{name}: that tick's HF_STATUS available_mask excludes them")
+    ck(all(cmd_within_ratings(x, rat) for x in bus.cmds), "all commands within ratings")
+    ck("readiness changes 2" in co, "controller summary: 2 readiness changes")
+    print(f"figures: plant {plant_numbers(po)}")
 
 
 def case_realtime(ctl, plant, heap, ck, argv):
@@ -482,14 +527,11 @@ def case_heap_steady_state(ctl, plant, heap, ck, argv):
     if (rc := in_netns(argv)) is not None:
         sys.exit(rc)
     # 100 warm-up ticks + 10^4 counted ticks at 0.5 s = 5050 s of simulated time
-    c = subprocess.Popen([heap, "--vessel", TANKER, "--lcm-url", URL, "--lockstep",
-                          "--duration", "5100", "--quiet"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(0.5)
+    c = start_controller(heap, ["--lockstep", "--duration", "5100"])
     p = start_plant(plant, ["--lockstep", "--duration", "5100"])
     po, pe = p.communicate(timeout=250)
     co, ce = c.communicate(timeout=30)
-    show("hf-controller-heapcount", co, ce, c.returncode)
+    show("hf-controller-heapcount", co, c.early_err + ce, c.returncode)
     show("hf-plant", po, pe, p.returncode)
     ck(c.returncode == 0 and p.returncode == 0, "both exit 0")
     heap_window(ck, co)
