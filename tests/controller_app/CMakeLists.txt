@@ -56,6 +56,7 @@ if(TARGET hf-plant)
              COMMAND ${HF_PYTHON} ${here}/test_controller_e2e.py $<TARGET_FILE:hf-controller>
                      $<TARGET_FILE:hf-plant> "${heapcount}" ${case})
     set_tests_properties(test_controller_app__${case} PROPERTIES
-                         ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}" TIMEOUT 300)
+                         ENVIRONMENT "PYTHONPATH=${HF_LCM_PYTHON_DIR}" TIMEOUT 300
+                         SKIP_RETURN_CODE 77)
   endforeach()
 endif()

@@ -497,6 +497,10 @@ def case_sigint_realtime(ctl, plant, heap, ck, argv):
 
 
 def case_realtime_not_permitted(ctl, plant, heap, ck, argv):
+    import shutil
+    if shutil.which("setpriv") is None or shutil.which("prlimit") is None:
+        print("SKIP: needs setpriv and prlimit (util-linux)")
+        sys.exit(77)
     drop = ["setpriv", "--bounding-set", "-sys_nice,-ipc_lock", "--inh-caps",
             "-sys_nice,-ipc_lock", "--", "prlimit", "--memlock=65536", "--rtprio=0"]
     p = run(drop + [ctl, "--vessel", TANKER, "--lcm-url", "memq://", "--rate-hz", "50",
