@@ -59,6 +59,9 @@ def case_run(ck, build, outroot, scenario, opts):
     if not ck(os.path.isfile(os.path.join(out, "summary.json")), "summary.json written"):
         return
     s = load(outroot, name)
+    if "--no-report" in opts:
+        print(f"plots and report.md of this run: PYTHONPATH=tools:{build}/python "
+              f"{sys.executable} -m hfsim.report {out} {scenario}")
     pl = s["plant"]
     want = None
     if "--duration" in opts:
