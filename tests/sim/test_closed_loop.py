@@ -60,7 +60,7 @@ def case_run(ck, build, outroot, scenario, opts):
         return
     s = load(outroot, name)
     if "--no-report" in opts:
-        print(f"plots and report.md of this run: PYTHONPATH=tools:{build}/python "
+        print(f"plots and report.md of this run: PYTHONPATH={ROOT}/tools:{build}/python "
               f"{sys.executable} -m hfsim.report {out} {scenario}")
     pl = s["plant"]
     want = None
