@@ -56,6 +56,7 @@ if(NOT HF_CORE_ONLY)
   if(hf_lcm_types)
     add_subdirectory(lcm_types)
   endif()
+  add_subdirectory(can)
   add_subdirectory(firmware/port)
   add_subdirectory(firmware/app)
   # Deployment to the vehicle computer (docs/vehicle-computer.md): `cmake --install <build>
