@@ -254,7 +254,7 @@ def case_pipeline(ck, build):
         for name, mode in (("tanker_env1_no2_loss", "dp"), ("rov_track03_t3_mid", "track")):
             out = os.path.join(d, name)
             want = ["truth.csv", "lcm.log", "summary.json", "report.md", "tau.png", "thrusters.png"]
-            want += ["footprint.png", "bls_distance.png"] if mode == "dp" else \
+            want += ["footprint.png", "bls_distance.png", "motions.png"] if mode == "dp" else \
                 ["track.png", "track_errors.png"]
             missing = [f for f in want if not os.path.isfile(os.path.join(out, f))]
             ck(not missing, f"{name}: every output written (missing {missing})")

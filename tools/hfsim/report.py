@@ -208,6 +208,31 @@ def plot_dp(plan, summ, truth, outdir):
     fig.savefig(os.path.join(outdir, "bls_distance.png"), dpi=100)
     plt.close(fig)
     files.append(("bls_distance.png", "BLS distance from the set point over time"))
+
+    # surge, sway (set-heading frame) and yaw error over time, as in docs/statistics.md
+    psi_sp = math.radians(sp["heading_deg"])
+    su, sw = stats.to_setpoint_frame(truth["cp_x_m"] - sn, truth["cp_y_m"] - se, psi_sp)
+    yaw = np.degrees(stats.wrap_pi(truth["psi_rad"] - psi_sp))
+    fig, axs = plt.subplots(3, 1, figsize=(11, 7), sharex=True)
+    for ax, y, lab, key in ((axs[0], su, "BLS surge [m]", "cp_surge_m"),
+                            (axs[1], sw, "BLS sway [m]", "cp_sway_m"),
+                            (axs[2], yaw, "yaw error [deg]", "yaw_deg")):
+        ax.plot(t[::kk] / 3600.0, y[::kk], lw=0.7)
+        if m.any():
+            ax.axvspan(t[m][0] / 3600.0, t[m][-1] / 3600.0, color="0.92")
+            q = st.get(key)
+            if q:
+                ax.axhline(q["mean"], color="k", lw=0.6, ls="--")
+                ax.set_title(f"window: mean {q['mean']:.2f}, std {q['std']:.2f}, max |x| {q['max_abs']:.2f}",
+                             fontsize=8, loc="right")
+        ax.set_ylabel(lab)
+        ax.grid(True, alpha=0.3)
+    axs[-1].set_xlabel("time [h]")
+    fig.suptitle(f"{summ['scenario']}: BLS offset in the set-heading frame and yaw error")
+    fig.tight_layout()
+    fig.savefig(os.path.join(outdir, "motions.png"), dpi=100)
+    plt.close(fig)
+    files.append(("motions.png", "BLS surge and sway in the set-heading frame and yaw error over time"))
     return files
 
 
