@@ -44,11 +44,11 @@ const hf_can_signal_t *hf_can_signals(uint32_t *n)
 uint8_t hf_can_crc8_j1850(const uint8_t *data, uint32_t len)
 {
     /* MSB first, x^8 + x^4 + x^3 + x^2 + 1 (0x1D), register preset 0xFF, result XOR 0xFF. */
-    uint8_t crc = 0xFFu;
+    uint32_t crc = 0xFFu;
     for (uint32_t i = 0; i < len; ++i) {
-        crc = (uint8_t)(crc ^ data[i]);
+        crc ^= (uint32_t)data[i];
         for (int b = 0; b < 8; ++b) {
-            crc = (crc & 0x80u) ? (uint8_t)((crc << 1) ^ 0x1Du) : (uint8_t)(crc << 1);
+            crc = ((crc & 0x80u) != 0u ? (crc << 1) ^ 0x1Du : crc << 1) & 0xFFu;
         }
     }
     return (uint8_t)(crc ^ 0xFFu);
