@@ -12,7 +12,8 @@ typedef char
                                    HF_ALLOC_FLAG_ASTERN == HF_MP_FLAG_ASTERN &&
                                    HF_ALLOC_FLAG_UNDERACTUATED == HF_MP_FLAG_UNDERACTUATED &&
                                    HF_ALLOC_FLAG_BAD_INPUT == HF_MP_FLAG_BAD_INPUT &&
-                                   HF_ALLOC_FLAG_NO_THRUSTER == HF_MP_FLAG_NO_THRUSTER)
+                                   HF_ALLOC_FLAG_NO_THRUSTER == HF_MP_FLAG_NO_THRUSTER &&
+                                   HF_ALLOC_FLAG_BUDGET == HF_MP_FLAG_BUDGET)
                                       ? 1
                                       : -1];
 
@@ -162,7 +163,7 @@ const char *hf_alloc_flag_str(uint32_t k)
 {
     static const char *const k_names[HF_ALLOC_FLAG_COUNT] = {
         "saturated",     "infeasible", "rudder_limit", "astern",
-        "underactuated", "bad_input",  "no_thruster"};
+        "underactuated", "bad_input",  "no_thruster",  "budget"};
     return k < HF_ALLOC_FLAG_COUNT ? k_names[k] : NULL;
 }
 
@@ -181,6 +182,7 @@ static uint32_t step_walsh(hf_alloc_t *self, const hf_real_t tau[HF_DOF], hf_thr
     }
     out->iterations = 1U;
     out->passes = 1U;
+    out->work = 0U;
     if (wo->status == HF_E_ARG) {
         return HF_ALLOC_FLAG_BAD_INPUT;
     }
@@ -208,6 +210,7 @@ static uint32_t step_minpower(hf_alloc_t *self, const hf_real_t tau[HF_DOF], hf_
     }
     out->iterations = mo->iterations;
     out->passes = mo->passes;
+    out->work = mo->work;
     return mo->flags;
 }
 
@@ -234,6 +237,7 @@ void hf_alloc_step(hf_alloc_t *self, const hf_alloc_input_t *in, hf_alloc_output
         out->status = HF_ALLOC_ST_BAD_INPUT;
         out->iterations = 0;
         out->passes = 0;
+        out->work = 0;
         return;
     }
     self->err.steps++;

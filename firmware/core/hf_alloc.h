@@ -60,6 +60,10 @@ extern "C" {
 #define HF_ALLOC_FLAG_BAD_INPUT (1U << 5)
 /// No ready thruster has a column in T: every thrust is zero (UNDERACTUATED is not set then).
 #define HF_ALLOC_FLAG_NO_THRUSTER (1U << 6)
+/// The allocator's work bound for one call ran out (minimum power: hf_minpower_config_t.
+/// work_budget; Walsh has a fixed cost and never sets it): the result keeps every limit and is
+/// the best found so far, possibly less good than an unbounded call (docs/alloc.md).
+#define HF_ALLOC_FLAG_BUDGET (1U << 7)
 
 /// One-word summary of the flags, by precedence: the first that applies.
 typedef enum {
@@ -110,6 +114,7 @@ typedef struct {
     hf_alloc_status_t status;       ///< summary of flags (hf_alloc_status_of)
     uint32_t iterations; ///< minimum power: active-set + dual Newton iterations; Walsh: 1
     uint32_t passes;     ///< minimum power: allocation passes (1 when feasible); Walsh: 1
+    uint32_t work;       ///< minimum power: work units spent (its work_budget); Walsh: 0
 } hf_alloc_output_t;
 
 /// Counters (monotonic, cleared by hf_alloc_reset).
@@ -183,12 +188,12 @@ hf_alloc_status_t hf_alloc_status_of(uint32_t flags);
 /// "no_thruster", "bad_input"); "?" for an unknown value. Static string, never NULL.
 const char *hf_alloc_status_str(hf_alloc_status_t st);
 
-/// Lower-case name of flag bit k (0..6: "saturated", "infeasible", "rudder_limit", "astern",
-/// "underactuated", "bad_input", "no_thruster"); NULL for k >= HF_ALLOC_FLAG_COUNT.
+/// Lower-case name of flag bit k (0..7: "saturated", "infeasible", "rudder_limit", "astern",
+/// "underactuated", "bad_input", "no_thruster", "budget"); NULL for k >= HF_ALLOC_FLAG_COUNT.
 const char *hf_alloc_flag_str(uint32_t k);
 
 /// Number of defined flag bits.
-#define HF_ALLOC_FLAG_COUNT 7U
+#define HF_ALLOC_FLAG_COUNT 8U
 
 #ifdef __cplusplus
 }

@@ -15,6 +15,7 @@ void hf_minpower_config_default(hf_minpower_config_t *cfg)
     cfg->priority[1] = 1U; /* then sway */
     cfg->priority[2] = 0U; /* surge yields first */
     cfg->general_only = false;
+    cfg->work_budget = HF_MP_WORK_BUDGET;
 }
 
 static bool limits_ok(hf_real_t max_fwd, hf_real_t max_rev)
@@ -130,7 +131,7 @@ void hf_minpower_reset(hf_minpower_t *self)
     self->valid = false;
     self->ready = self->all_mask;
     self->rank = 0;
-    hf_minpower_counters_t z = {0, 0, 0, 0, 0, 0, 0};
+    hf_minpower_counters_t z = {0, 0, 0, 0, 0, 0, 0, 0};
     self->err = z;
 }
 
@@ -380,12 +381,16 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
     out->flags = 0;
     out->iterations = 0;
     out->passes = 0;
+    out->work = 0;
     if (tau == NULL || !tau_finite(tau)) {
         zero_out(self, out);
         out->flags = HF_MP_FLAG_BAD_INPUT;
         self->err.bad_input++;
         return;
     }
+    self->work_left = self->cfg.work_budget == 0U ? UINT32_MAX : self->cfg.work_budget;
+    self->work_used = 0;
+    self->budget_hit = false;
     ensure_factors(self, ready_mask);
     hf_real_t tn[HF_DOF];
     to_norm(self, tau, tn);
@@ -403,6 +408,7 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
             return;
         }
         if (self->cfg.rudder_mode == HF_MP_RUDDER_FREE && hf_mp_fast_exact(self, tn, out)) {
+            out->work = self->work_used;
             return;
         }
     }
@@ -447,7 +453,7 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
         }
         bool done = false;
         const uint32_t n_axes = self->rank < HF_DOF ? 1U : HF_DOF;
-        for (uint32_t kr = 0; kr < n_axes && !done; ++kr) {
+        for (uint32_t kr = 0; kr < n_axes && !done && !self->budget_hit; ++kr) {
             const uint32_t a = self->cfg.priority[n_axes - 1U - kr]; /* lowest first */
             hf_real_t base[HF_DOF] = {t[0], t[1], t[2]};
             hf_real_t scale_of[HF_DOF] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
@@ -468,7 +474,7 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
             best_flags = pflags;
             hf_real_t lo = HF_R(0.0);
             hf_real_t hi = HF_R(1.0);
-            for (uint32_t b = 0; b < HF_MP_BISECT; ++b) {
+            for (uint32_t b = 0; b < HF_MP_BISECT && !self->budget_hit; ++b) {
                 const hf_real_t mid = HF_R(0.5) * (lo + hi);
                 hf_real_t tm[HF_DOF];
                 for (uint32_t r = 0; r < HF_DOF; ++r) {
@@ -509,7 +515,12 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
     if ((flags & HF_MP_FLAG_RUDDER_LIMIT) != 0U) {
         self->err.rudder_limited++;
     }
+    if (self->budget_hit) {
+        flags |= HF_MP_FLAG_BUDGET;
+        self->err.budget++;
+    }
     out->flags = flags;
+    out->work = self->work_used;
     apply_T(self, out->f, out->tau_achieved);
     out->cost = hf_minpower_cost(self, out->f);
 }

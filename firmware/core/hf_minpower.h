@@ -17,7 +17,10 @@
 /// (~1,300); with any other limit active, the exact dual Newton solver, typically 3-4
 /// iterations (~4,100). Otherwise (infeasible demands, astern, PAPER rudder mode, under-actuation)
 /// the general active-set path: one 3x3 Cholesky solve per iteration, at most HF_MP_MAX_ITER
-/// iterations per pass and at most 1 + HF_DOF + HF_MP_BISECT passes.
+/// iterations per pass and at most 1 + HF_DOF + HF_MP_BISECT passes. The whole step is bounded
+/// by cfg.work_budget (default HF_MP_WORK_BUDGET dual evaluations + active-set solves, about
+/// 0.27 M instructions on the tanker at most; docs/alloc.md gives the measured worst tick and
+/// the quality lost when the budget runs out, HF_MP_FLAG_BUDGET).
 /// No heap, no recursion, all workspaces inside hf_minpower_t. See docs/minpower.md.
 #ifndef HF_MINPOWER_H
 #define HF_MINPOWER_H
@@ -44,6 +47,13 @@ extern "C" {
 /// (resolution 2^-HF_MP_BISECT of that axis' demand).
 #define HF_MP_BISECT 12
 
+/// Default work budget of one hf_minpower_step (hf_minpower_config_t.work_budget): dual
+/// evaluations plus active-set solves. It bounds the worst tick (docs/alloc.md, "Worst-case
+/// tick", for the measured instruction counts and the quality lost when it runs out).
+#ifndef HF_MP_WORK_BUDGET
+#define HF_MP_WORK_BUDGET 250U
+#endif
+
 /// Output flags (bit set, hf_minpower_output_t.flags).
 #define HF_MP_FLAG_SATURATED     (1U << 0) ///< at least one thruster is at its thrust limit
 #define HF_MP_FLAG_INFEASIBLE    (1U << 1) ///< tau could not be met; tau_achieved differs
@@ -52,6 +62,10 @@ extern "C" {
 #define HF_MP_FLAG_UNDERACTUATED (1U << 4) ///< ready thrusters span fewer than 3 DOF
 #define HF_MP_FLAG_BAD_INPUT     (1U << 5) ///< non-finite tau: output is all zero thrust
 #define HF_MP_FLAG_NO_THRUSTER   (1U << 6) ///< no ready thruster at all: output is zero
+/// The step's work budget ran out: the result keeps every limit and is the best found so far
+/// (infeasible demands: the yielding axis at a coarser scale; feasible ones: the active-set
+/// answer without the final polish), so it may cost more or give up more than an unbounded step.
+#define HF_MP_FLAG_BUDGET (1U << 7)
 
 /// How a main propeller with rudder is handled when its virtual azimuth angle exceeds the
 /// rudder limit.
@@ -79,6 +93,11 @@ typedef struct {
     /// true: every call goes through the general active-set path (for tests and comparisons:
     /// both give the same result to rounding).
     bool general_only;
+    /// Work budget of one step: dual-function evaluations plus active-set solves (each about
+    /// 0.5-1 k instructions on the tanker). Default HF_MP_WORK_BUDGET; 0: unbounded (at most
+    /// 1 + HF_DOF + HF_MP_BISECT passes of HF_MP_MAX_ITER iterations and 2 dual solves each).
+    /// When it runs out the step returns the best result found so far with HF_MP_FLAG_BUDGET.
+    uint32_t work_budget;
 } hf_minpower_config_t;
 
 /// Result of one allocation.
@@ -93,6 +112,7 @@ typedef struct {
     uint32_t flags;      ///< HF_MP_FLAG_* bits
     uint32_t iterations; ///< active-set iterations + dual Newton iterations (all passes)
     uint32_t passes;     ///< allocation passes (1 when tau was feasible)
+    uint32_t work;       ///< work units spent (see hf_minpower_config_t.work_budget)
 } hf_minpower_output_t;
 
 /// Counters (never reset by step; cleared by hf_minpower_reset).
@@ -104,6 +124,7 @@ typedef struct {
     uint32_t underactuated;
     uint32_t bad_input;
     uint32_t refactor; ///< times the precomputed factors were rebuilt
+    uint32_t budget;   ///< steps whose work budget ran out
 } hf_minpower_counters_t;
 
 /// One working column of an allocation pass (internal; in the header for static sizing).
@@ -184,11 +205,15 @@ typedef struct {
     hf_real_t fv[HF_MAX_GEN];     ///< normalised closed-form / fast-path thrusts
     hf_real_t save_f[HF_MAX_GEN]; ///< active-set result while the exact solver runs (SI)
     hf_mp_dual_t dual_buf[2];     ///< current and trial point of the dual Newton iteration
+    uint32_t work_left;           ///< work budget left in this step
+    uint32_t work_used;           ///< work spent in this step
+    bool budget_hit;              ///< the budget ran out in this step
 
     hf_minpower_counters_t err;
 } hf_minpower_t;
 
-/// Defaults: HF_MP_RUDDER_FREE, priority {2, 1, 0} (yaw, sway, surge), general_only false.
+/// Defaults: HF_MP_RUDDER_FREE, priority {2, 1, 0} (yaw, sway, surge), general_only false,
+/// work_budget HF_MP_WORK_BUDGET.
 void hf_minpower_config_default(hf_minpower_config_t *cfg);
 
 /// Build the allocator for a vessel. cfg NULL means defaults. All thrusters start ready.

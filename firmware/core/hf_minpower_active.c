@@ -136,6 +136,7 @@ static hf_real_t pass_cost(const hf_minpower_t *self)
 /* Solve the current modes from scratch (used to compare rudder candidates). */
 static hf_real_t solve_modes(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF])
 {
+    (void)hf_mp_spend(self); /* counted; the caller's loop stops at the budget */
     hf_real_t tau_fix[HF_DOF];
     const uint32_t k = build_cols(self, tau_fix);
     if (k > 0U) {
@@ -430,6 +431,9 @@ bool hf_mp_run_pass(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], uint32_t
                                   self->pinv[j][2] * tau_n[2];
             }
         } else {
+            if (!hf_mp_spend(self)) {
+                break; /* work budget used up: the residual check below decides */
+            }
             hf_real_t tau_fix[HF_DOF];
             const uint32_t k = build_cols(self, tau_fix);
             if (k == 0U) {

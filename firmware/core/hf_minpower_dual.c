@@ -349,6 +349,9 @@ bool hf_mp_dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool 
     const hf_real_t tn_norm = hf_max(HF_R(1.0), inf_norm3(tau_n));
     const hf_real_t tol = HF_R(0.25) * MP_FEAS_TOL * tn_norm;
     hf_real_t r_prev = HF_R(0.0);
+    if (!hf_mp_spend(self)) {
+        return false;
+    }
     dual_eval(self, y, astern, cur);
     for (uint32_t it = 0; it < HF_MP_NEWTON_ITER; ++it) {
         ++*iters;
@@ -367,6 +370,9 @@ bool hf_mp_dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool 
         if (it > 0U && rn > HF_R(0.1) * r_prev) {
             const hf_real_t ytau = y[0] * tau_n[0] + y[1] * tau_n[1] + y[2] * tau_n[2];
             const hf_real_t ynorm = hf_fabs(y[0]) + hf_fabs(y[1]) + hf_fabs(y[2]);
+            if (!hf_mp_spend(self)) {
+                return false;
+            }
             if (ytau - dual_support(self, y, astern) > MP_SEP_TOL * ynorm * tn_norm) {
                 return false;
             }
@@ -388,6 +394,9 @@ bool hf_mp_dual_newton(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], bool 
         bool accepted = false;
         for (uint32_t ls = 0; ls < MP_NEWTON_LS; ++ls) {
             const hf_real_t yt[HF_DOF] = {y[0] + t * d[0], y[1] + t * d[1], y[2] + t * d[2]};
+            if (!hf_mp_spend(self)) {
+                return false;
+            }
             dual_eval(self, yt, astern, trial);
             /* Armijo on the dual value; near the optimum the increase (~ |r|^2) is below the
              * rounding of g, so a step that halves the residual is accepted as well, provided g

@@ -129,6 +129,19 @@ static inline void copy_f(hf_real_t dst[HF_MAX_GEN], const hf_real_t src[HF_MAX_
     }
 }
 
+/// Spend one unit of the step's work budget (one dual evaluation or one active-set solve).
+/// false when it is used up (budget_hit is set then).
+static inline bool hf_mp_spend(hf_minpower_t *self)
+{
+    if (self->work_left == 0U) {
+        self->budget_hit = true;
+        return false;
+    }
+    self->work_left--;
+    self->work_used++;
+    return true;
+}
+
 /* ---- entry points of the solver files ------------------------------------------------------ */
 
 /// Closed form over the current factors with the limit check (hf_minpower_closed.c). Writes the

@@ -204,7 +204,7 @@ static inline int hf_bp_tanker_init(hf_bp_tanker_t *p)
         static hf_vessel_t file; // static: hf_vessel_t is a few kB
         char err[256] = "";
         const char *path = HF_SOURCE_DIR "/config/vessels/shuttle_tanker.toml";
-        if (hf_vessel_load(path, &file, NULL, err, sizeof err) != HF_OK) {
+        if (hf_vessel_load(path, &file, err, sizeof err) != HF_PORT_OK) {
             fprintf(stderr, "alloc_problems: %s\n", err);
             return -1;
         }

@@ -533,6 +533,107 @@ static void test_minpower__random_demands_never_exceed_limits(void **state)
     assert_true(max_pass <= 1U + HF_DOF + HF_MP_BISECT);
 }
 
+/* urand() on a caller's state (the same xorshift64* sequence from the same seed). */
+static double urand_from(uint64_t *st)
+{
+    *st ^= *st >> 12;
+    *st ^= *st << 25;
+    *st ^= *st >> 27;
+    return (double)((*st * 2685821657736338717ULL) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+/* The work budget (hf_minpower_config_t.work_budget) bounds a step; what it gives up, measured
+ * on the random-demand set of test_minpower__random_demands_never_exceed_limits (the same
+ * generator and seed: 12000 demands up to about 1.7x the capacity, a random mask in one call out
+ * of four) against the unbounded step (work_budget 0), for the default budget and, printed only,
+ * a few others:
+ *  - met: demands the unbounded step meets that the bounded one does not (a false INFEASIBLE);
+ *  - tau loss: max over the axes of |tau_achieved(bounded) - tau_achieved(unbounded)| /
+ *    TAU_SCALE, i.e. how much of the demand the bound gives up (or, rarely, gains);
+ *  - cost: (cost_bounded - cost_unbounded) / cost_unbounded where both meet tau.
+ * Every bounded result keeps the limits. The asserted bounds are those docs/alloc.md states. */
+static void test_minpower__work_budget_bounds_the_step_at_a_small_quality_loss(void **state)
+{
+    (void)state;
+    hf_vessel_t v;
+    static hf_minpower_t unb;
+    static hf_minpower_t bnd;
+    hf_minpower_output_t ou;
+    hf_minpower_output_t ob;
+    tanker(&v);
+    hf_minpower_config_t cu;
+    hf_minpower_config_default(&cu);
+    cu.work_budget = 0U;
+    assert_int_equal(hf_minpower_init(&unb, &v, &cu), HF_OK);
+    static const uint32_t budgets[] = {HF_MP_WORK_BUDGET, 160U, 320U, 400U, 600U, 800U};
+    printf("  budget  ran out  lost met  tau loss max / mean  loss > 5%%  cost rel diff max  work "
+           "max\n");
+    uint32_t max_work_unb = 0;
+    uint32_t d_work = 0, d_lost = 0, d_big = 0; /* the default budget's figures */
+    double d_loss = 0.0, d_mean = 0.0, d_cost = 0.0;
+    for (size_t b = 0; b < sizeof budgets / sizeof budgets[0]; ++b) {
+        hf_minpower_config_t cb = cu;
+        cb.work_budget = budgets[b];
+        assert_int_equal(hf_minpower_init(&bnd, &v, &cb), HF_OK);
+        uint64_t s = 0x9E3779B97F4A7C15ULL; /* the seed of rng_state: the same demand set */
+        uint32_t n_hit = 0, lost = 0, max_work = 0, n_big = 0;
+        double tau_loss = 0.0, tau_loss_sum = 0.0, cost_diff = 0.0;
+        const uint32_t N = 12000;
+        for (uint32_t k = 0; k < N; ++k) {
+            const double u0 = urand_from(&s), u1 = urand_from(&s), u2 = urand_from(&s);
+            const hf_real_t tau[3] = {(hf_real_t)((2.0 * u0 - 1.0) * 2.6e6),
+                                      (hf_real_t)((2.0 * u1 - 1.0) * 1.8e6),
+                                      (hf_real_t)((2.0 * u2 - 1.0) * 2.4e8)};
+            hf_mask_t ready = 0x3FU;
+            if ((k & 3U) == 3U) {
+                ready = (hf_mask_t)(urand_from(&s) * 64.0) & 0x3FU;
+            }
+            hf_minpower_step(&unb, tau, ready, &ou);
+            hf_minpower_step(&bnd, tau, ready, &ob);
+            char why[128] = "";
+            assert_true(limits_ok(&v, &bnd.T, ob.f, ready, why, sizeof why));
+            n_hit += (ob.flags & HF_MP_FLAG_BUDGET) != 0U;
+            max_work = ob.work > max_work ? ob.work : max_work;
+            max_work_unb = ou.work > max_work_unb ? ou.work : max_work_unb;
+            const bool met_u = (ou.flags & HF_MP_FLAG_INFEASIBLE) == 0U;
+            const bool met_b = (ob.flags & HF_MP_FLAG_INFEASIBLE) == 0U;
+            lost += met_u && !met_b;
+            double e = 0.0;
+            for (uint32_t r = 0; r < 3; ++r) {
+                e = fmax(e, fabs((double)ob.tau_achieved[r] - (double)ou.tau_achieved[r]) /
+                                TAU_SCALE[r]);
+            }
+            n_big += e > 0.05;
+            tau_loss = fmax(tau_loss, e);
+            tau_loss_sum += e;
+            if (met_u && met_b) {
+                cost_diff = fmax(cost_diff, ((double)ob.cost - (double)ou.cost) /
+                                                fmax((double)ou.cost, 1e-12));
+            }
+        }
+        printf("  %6u  %7u  %8u  %8.2e / %8.2e  %9u  %17.2e  %8u\n", budgets[b], n_hit, lost,
+               tau_loss, tau_loss_sum / N, n_big, cost_diff, max_work);
+        if (b == 0) {
+            d_work = max_work;
+            d_lost = lost;
+            d_loss = tau_loss;
+            d_mean = tau_loss_sum / N;
+            d_cost = cost_diff;
+            d_big = n_big;
+        }
+    }
+    printf("  unbounded: work max %u\n", max_work_unb);
+    assert_true(d_work <= HF_MP_WORK_BUDGET);
+    assert_true(d_lost == 0U);
+    /* Double: no demand loses more than 5 % of TAU_SCALE. Float: its dual solves converge
+     * slowly on a few demands (the unbounded float step needs up to ~12k work units), so a few
+     * lose more; bounded in number and in the mean. */
+    assert_true(d_loss <= (HF_REAL_IS_FLOAT ? 1.0 : 0.05));
+    assert_true(d_big <= (HF_REAL_IS_FLOAT ? 20U : 0U));
+    assert_true(d_mean <= 1e-3);
+    assert_true(d_cost <= 1e-6);
+}
+
 /* ---- failures, bad input, under-actuation ----------------------------------------------- */
 
 static void test_minpower__failed_thruster_and_power_group_excluded_in_same_call(void **state)
@@ -912,6 +1013,7 @@ int main(void)
         cmocka_unit_test(test_minpower__feasible_demands_are_met_and_infeasible_flagged),
         cmocka_unit_test(test_minpower__infeasible_demand_keeps_yaw_then_sway),
         cmocka_unit_test(test_minpower__random_demands_never_exceed_limits),
+        cmocka_unit_test(test_minpower__work_budget_bounds_the_step_at_a_small_quality_loss),
         cmocka_unit_test(test_minpower__failed_thruster_and_power_group_excluded_in_same_call),
         cmocka_unit_test(test_minpower__factors_rebuilt_only_when_mask_or_limits_change),
         cmocka_unit_test(test_minpower__nan_demand_gives_zero_thrust_and_flag),
