@@ -19,18 +19,19 @@ enum {
     SIG_COUNT
 };
 
-/* Offset binary: raw = q + bias, q = round(value / scale) (bias 2^(len-1) for signed values), so
+/* Fields: frame, name, bias, scale, q_min, q_max, wire_per_si, start, len, has_invalid.
+ * Offset binary: raw = q + bias, q = round(value / scale) (bias 2^(len-1) for signed values), so
  * the DBC offset is -bias * scale and physical zero is exactly raw = bias. Raw all-ones is
  * Invalid; q_min..q_max is the valid range (the DBC's [min|max] divided by the scale). */
 static const hf_can_signal_t hf_can_sig[SIG_COUNT] = {
-    {"ThrCmd", "ThrustSp", 0, 24, 8388608, 0.25f, -8000000, 8000000, 1.0f, true},
-    {"ThrCmd", "SpeedSp", 0, 24, 8388608, 0.001f, -4000000, 4000000, 60.0f, true},
-    {"ThrCmd", "AngleSp", 24, 16, 32768, 0.0001f, -31416, 31416, 1.0f, true},
-    {"ThrFb", "ThrustEst", 0, 20, 524288, 4.0f, -500000, 500000, 1.0f, true},
-    {"ThrFb", "Speed", 20, 14, 8192, 0.5f, -8000, 8000, 60.0f, true},
-    {"ThrFb", "Angle", 34, 12, 2048, 0.0016f, -1964, 1964, 1.0f, true},
-    {"DrvStatus", "DcLinkVoltage", 3, 12, 0, 0.5f, 0, 4000, 1.0f, true},
-    {"DrvStatus", "MotorTemp", 15, 8, 40, 1.0f, -40, 200, 1.0f, true},
+    {"ThrCmd", "ThrustSp", 8388608, 0.25f, -8000000, 8000000, 1.0f, 0, 24, true},
+    {"ThrCmd", "SpeedSp", 8388608, 0.001f, -4000000, 4000000, 60.0f, 0, 24, true},
+    {"ThrCmd", "AngleSp", 32768, 0.0001f, -31416, 31416, 1.0f, 24, 16, true},
+    {"ThrFb", "ThrustEst", 524288, 4.0f, -500000, 500000, 1.0f, 0, 20, true},
+    {"ThrFb", "Speed", 8192, 0.5f, -8000, 8000, 60.0f, 20, 14, true},
+    {"ThrFb", "Angle", 2048, 0.0016f, -1964, 1964, 1.0f, 34, 12, true},
+    {"DrvStatus", "DcLinkVoltage", 0, 0.5f, 0, 4000, 1.0f, 3, 12, true},
+    {"DrvStatus", "MotorTemp", 40, 1.0f, -40, 200, 1.0f, 15, 8, true},
 };
 
 const hf_can_signal_t *hf_can_signals(uint32_t *n)

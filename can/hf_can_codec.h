@@ -22,7 +22,7 @@ extern "C" {
 #endif
 
 /// Thrusters one bus addresses: identifiers are a base per frame kind + the thruster index.
-#define HF_CAN_MAX_THRUSTERS 16
+#define HF_CAN_MAX_THRUSTERS 16u
 
 /// Identifier of the controller heartbeat (one frame, controller -> all drives).
 #define HF_CAN_ID_HEARTBEAT 0x080u
@@ -233,13 +233,13 @@ hf_can_status_t hf_can_seq_check(hf_can_seq_t *self, uint8_t counter);
 typedef struct {
     const char *frame; ///< DBC message name without the thruster number (ThrCmd, ...)
     const char *name;  ///< DBC signal name
-    uint8_t start;     ///< first bit, Intel order (bit b is bit b % 8 of byte b / 8)
-    uint8_t len;       ///< bits
     int32_t bias;      ///< raw value of physical 0: physical = (raw - bias) * scale
     float scale;       ///< wire units per LSB (rpm, N, rad, V, degC)
     int32_t q_min;     ///< smallest valid raw - bias
     int32_t q_max;     ///< largest valid raw - bias
     float wire_per_si; ///< wire units per SI unit: 60 for rev/s -> rpm, else 1
+    uint8_t start;     ///< first bit, Intel order (bit b is bit b % 8 of byte b / 8)
+    uint8_t len;       ///< bits
     bool has_invalid;  ///< raw all-ones is Invalid (NaN)
 } hf_can_signal_t;
 
