@@ -28,7 +28,7 @@ CsvWriter::CsvWriter(const std::string &path, unsigned n_thrusters) : n_(n_thrus
     if (f_ == nullptr) {
         throw std::runtime_error("cannot write CSV '" + path + "': " + std::strerror(errno));
     }
-    std::fprintf(f_, "%s\n", csv_header(n_).c_str());
+    (void)std::fprintf(f_, "%s\n", csv_header(n_).c_str());
 }
 
 CsvWriter::~CsvWriter()
@@ -42,21 +42,21 @@ void CsvWriter::row(double t, const hfplant::State &s, const std::array<double, 
                     const holdfast::ground_truth_t &g, const hfplant::WaveMotion &wm,
                     const int32_t *flags)
 {
-    std::fprintf(f_, "%.3f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", t, s.x_m, s.y_m,
-                 s.psi_rad, s.u_m_s, s.v_m_s, s.r_rad_s, s.z_m, cp[0], cp[1], err);
+    (void)std::fprintf(f_, "%.3f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", t, s.x_m,
+                       s.y_m, s.psi_rad, s.u_m_s, s.v_m_s, s.r_rad_s, s.z_m, cp[0], cp[1], err);
     for (const double *v : {g.tau_wind, g.tau_current, g.tau_wave, g.tau_thrust}) {
-        std::fprintf(f_, ",%.6g,%.6g,%.6g", v[0], v[1], v[2]);
+        (void)std::fprintf(f_, ",%.6g,%.6g,%.6g", v[0], v[1], v[2]);
     }
-    std::fprintf(f_, ",%.9g,%.9g,%.9g", wm.surge_m, wm.sway_m, wm.yaw_rad);
+    (void)std::fprintf(f_, ",%.9g,%.9g,%.9g", wm.surge_m, wm.sway_m, wm.yaw_rad);
     for (const double *v : {g.thrust_N, g.angle_rad, g.rpm}) {
         for (unsigned i = 0; i < n_; ++i) {
-            std::fprintf(f_, ",%.6g", v[i]);
+            (void)std::fprintf(f_, ",%.6g", v[i]);
         }
     }
     for (unsigned i = 0; i < n_; ++i) {
-        std::fprintf(f_, ",%d", flags[i]);
+        (void)std::fprintf(f_, ",%d", flags[i]);
     }
-    std::fputc('\n', f_);
+    (void)std::fputc('\n', f_);
 }
 
 } // namespace hfapp

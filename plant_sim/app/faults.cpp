@@ -119,8 +119,8 @@ void FaultSchedule::apply(const Fault &f, double t, hfplant::Plant &plant)
     }
     if (!quiet_) {
         const std::string src = f.line ? "scenario line " + std::to_string(f.line) : "LCM";
-        std::fprintf(stderr, "hf-plant: t=%.3f s: fault %s %s (%s)\n", t,
-                     fault_action_name(f.action), what.c_str(), src.c_str());
+        (void)std::fprintf(stderr, "hf-plant: t=%.3f s: fault %s %s (%s)\n", t,
+                           fault_action_name(f.action), what.c_str(), src.c_str());
     }
 }
 
@@ -130,7 +130,8 @@ void FaultSchedule::add_from_lcm(const holdfast::fault_injection_t &m)
     f.at_s = std::max(0.0, static_cast<double>(m.at_sim_time_us) * 1e-6);
     f.value = m.value;
     f.sensor = static_cast<Sensor>(m.sensor);
-    const int a = m.action;
+    // int8_t is a number here (an ACTION_* code), not a character
+    const int a = m.action; // NOLINT(bugprone-signed-char-misuse,cert-str34-c)
     const bool action_ok = a >= static_cast<int>(FaultAction::Fail) &&
                            a <= static_cast<int>(FaultAction::FeedbackLost);
     // sensor actions (dropout, or recover of a sensor) name a sensor; thruster actions none
@@ -159,11 +160,11 @@ void FaultSchedule::add_from_lcm(const holdfast::fault_injection_t &m)
         f.sensor != Sensor::None || (f.thruster_mask != 0 && (f.thruster_mask & ~all) == 0);
     if (!action_ok || !sensor_ok || !value_ok || !mask_ok) {
         rejected_++;
-        std::fprintf(stderr,
-                     "hf-plant: %s: rejected fault_injection_t (action %d, mask 0x%x, "
-                     "power_group %d, sensor %d, value %g)\n",
-                     HF_LCM_CHAN_FAULT, a, static_cast<unsigned>(m.thruster_mask), m.power_group,
-                     m.sensor, m.value);
+        (void)std::fprintf(stderr,
+                           "hf-plant: %s: rejected fault_injection_t (action %d, mask 0x%x, "
+                           "power_group %d, sensor %d, value %g)\n",
+                           HF_LCM_CHAN_FAULT, a, static_cast<unsigned>(m.thruster_mask),
+                           m.power_group, m.sensor, m.value);
         return;
     }
     faults_.push_back(f);

@@ -21,9 +21,9 @@ bool CommandMatcher::accept(const holdfast::thruster_command_t &m, int64_t lates
     if (m.n_thrusters != static_cast<int32_t>(n_)) {
         st.bad_msgs++;
         if (st.bad_msgs == 1) {
-            std::fprintf(stderr,
-                         "hf-plant: %s: command for %d thrusters, the vessel has %zu: ignored\n",
-                         kChanCmd, m.n_thrusters, n_);
+            (void)std::fprintf(
+                stderr, "hf-plant: %s: command for %d thrusters, the vessel has %zu: ignored\n",
+                kChanCmd, m.n_thrusters, n_);
         }
         return false;
     }
@@ -68,17 +68,18 @@ bool CommandMatcher::wait_reply(LcmIo &io, int64_t seq, double meas_pub_wall_s, 
     consecutive_missed_++;
     st.max_consecutive_missed = std::max(st.max_consecutive_missed, consecutive_missed_);
     if (st.missed == 1 || consecutive_missed_ == kMaxConsecutiveMissed) {
-        std::fprintf(stderr,
-                     "hf-plant: lockstep: timeout: no %s answered measurement seq %lld "
-                     "(sim t %.3f s) within %.3f s; holding the last command\n",
-                     kChanCmd, static_cast<long long>(seq), static_cast<double>(seq) * period_s_,
-                     timeout_s_);
+        (void)std::fprintf(stderr,
+                           "hf-plant: lockstep: timeout: no %s answered measurement seq %lld "
+                           "(sim t %.3f s) within %.3f s; holding the last command\n",
+                           kChanCmd, static_cast<long long>(seq),
+                           static_cast<double>(seq) * period_s_, timeout_s_);
     }
     if (consecutive_missed_ >= kMaxConsecutiveMissed) {
-        std::fprintf(stderr,
-                     "hf-plant: lockstep: %d consecutive timeouts: no controller is answering "
-                     "on %s (LCM %s); stopping\n",
-                     kMaxConsecutiveMissed, kChanCmd, opt_.lcm_url.c_str());
+        (void)std::fprintf(
+            stderr,
+            "hf-plant: lockstep: %d consecutive timeouts: no controller is answering "
+            "on %s (LCM %s); stopping\n",
+            kMaxConsecutiveMissed, kChanCmd, opt_.lcm_url.c_str());
         st.aborted_no_controller = true;
         return false;
     }

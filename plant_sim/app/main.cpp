@@ -16,16 +16,16 @@ int main(int argc, char **argv)
     hfapp::Options opt;
     std::string err;
     if (!hfapp::parse_cli(argc, argv, opt, err)) {
-        std::fprintf(stderr, "%s\n%s", err.c_str(), hfapp::usage());
+        (void)std::fprintf(stderr, "%s\n%s", err.c_str(), hfapp::usage());
         return hfapp::kExitUsage;
     }
     if (opt.help) {
-        std::fputs(hfapp::usage(), stdout);
+        (void)std::fputs(hfapp::usage(), stdout);
         return hfapp::kExitOk;
     }
     hfapp::Scenario sc;
     if (!hfapp::load_scenario(opt.scenario, HF_SOURCE_DIR, sc, err)) {
-        std::fprintf(stderr, "hf-plant: %s\n", err.c_str());
+        (void)std::fprintf(stderr, "hf-plant: %s\n", err.c_str());
         return hfapp::kExitSetup;
     }
     try {
@@ -34,7 +34,7 @@ int main(int argc, char **argv)
         hfapp::print_summary(stdout, sc, opt, st);
         return hfapp::exit_code(st);
     } catch (const std::exception &e) {
-        std::fprintf(stderr, "hf-plant: %s\n", e.what());
+        (void)std::fprintf(stderr, "hf-plant: %s\n", e.what());
         return hfapp::kExitSetup;
     }
 }

@@ -150,8 +150,8 @@ class RunnerImpl
     RunStats run()
     {
         g_stop = 0;
-        std::signal(SIGINT, on_signal);
-        std::signal(SIGTERM, on_signal);
+        (void)std::signal(SIGINT, on_signal);
+        (void)std::signal(SIGTERM, on_signal);
         const double wall0 = mono_s();
         const auto n_meas = static_cast<int64_t>(std::llround(duration_ / period_));
         const auto substeps = static_cast<int64_t>(std::llround(period_ / dt_));
@@ -196,8 +196,8 @@ class RunnerImpl
                 err_sum2_ / static_cast<double>(err_count_) - st_.cp_err_mean_m * st_.cp_err_mean_m;
             st_.cp_err_std_m = std::sqrt(std::max(0.0, var));
         }
-        std::signal(SIGINT, SIG_DFL);
-        std::signal(SIGTERM, SIG_DFL);
+        (void)std::signal(SIGINT, SIG_DFL);
+        (void)std::signal(SIGTERM, SIG_DFL);
         return st_;
     }
 
@@ -361,10 +361,11 @@ class RunnerImpl
             st_.missed++;
             no_command_ = true;
             if (st_.missed == 1) {
-                std::fprintf(stderr,
-                             "hf-plant: real time: no %s during the %.3f s after measurement seq "
-                             "%lld; holding the last command (further misses are counted)\n",
-                             kChanCmd, period_, static_cast<long long>(seq_));
+                (void)std::fprintf(
+                    stderr,
+                    "hf-plant: real time: no %s during the %.3f s after measurement seq "
+                    "%lld; holding the last command (further misses are counted)\n",
+                    kChanCmd, period_, static_cast<long long>(seq_));
             }
         }
     }
@@ -400,13 +401,14 @@ void print_summary(std::FILE *out, const Scenario &sc, const Options &opt, const
     const char *mode =
         opt.open_loop ? (opt.lockstep ? "open-loop, as fast as possible" : "open-loop, real time")
                       : (opt.lockstep ? "lockstep" : "real time");
-    std::fprintf(out, "hf-plant summary: scenario %s (%s)\n", sc.name.c_str(), sc.path.c_str());
-    std::fprintf(out, "  mode              %s, LCM %s\n", mode, opt.lcm_url.c_str());
-    std::fprintf(out, "  simulated         %.3f s in %.3f s wall (%.1fx real time)\n", st.sim_s,
-                 st.wall_s, st.wall_s > 0.0 ? st.sim_s / st.wall_s : 0.0);
-    std::fprintf(out, "  measurements      %llu\n",
-                 static_cast<unsigned long long>(st.measurements));
-    std::fprintf(
+    (void)std::fprintf(out, "hf-plant summary: scenario %s (%s)\n", sc.name.c_str(),
+                       sc.path.c_str());
+    (void)std::fprintf(out, "  mode              %s, LCM %s\n", mode, opt.lcm_url.c_str());
+    (void)std::fprintf(out, "  simulated         %.3f s in %.3f s wall (%.1fx real time)\n",
+                       st.sim_s, st.wall_s, st.wall_s > 0.0 ? st.sim_s / st.wall_s : 0.0);
+    (void)std::fprintf(out, "  measurements      %llu\n",
+                       static_cast<unsigned long long>(st.measurements));
+    (void)std::fprintf(
         out,
         "  commands          received %llu, used %llu, missed %llu (%s), late "
         "%llu, unmatched %llu, wrong size %llu\n",
@@ -416,23 +418,23 @@ void print_summary(std::FILE *out, const Scenario &sc, const Options &opt, const
         static_cast<unsigned long long>(st.late), static_cast<unsigned long long>(st.unmatched),
         static_cast<unsigned long long>(st.bad_msgs));
     if (opt.lockstep && !opt.open_loop) {
-        std::fprintf(out, "  reply wait        max %.3f ms; most consecutive timeouts %d\n",
-                     st.max_wait_ms, st.max_consecutive_missed);
+        (void)std::fprintf(out, "  reply wait        max %.3f ms; most consecutive timeouts %d\n",
+                           st.max_wait_ms, st.max_consecutive_missed);
     }
-    std::fprintf(out, "  bad set points    %llu (NaN/inf, refused by the plant)\n",
-                 static_cast<unsigned long long>(st.bad_commands));
-    std::fprintf(out, "  faults            applied %llu, rejected %llu\n",
-                 static_cast<unsigned long long>(st.faults_applied),
-                 static_cast<unsigned long long>(st.faults_rejected));
-    std::fprintf(out, "  control point err %s: max %.3f m, mean %.3f m, std %.3f m\n",
-                 sc.mode == Mode::Dp ? "(from set point)" : "(from track)", st.cp_err_max_m,
-                 st.cp_err_mean_m, st.cp_err_std_m);
+    (void)std::fprintf(out, "  bad set points    %llu (NaN/inf, refused by the plant)\n",
+                       static_cast<unsigned long long>(st.bad_commands));
+    (void)std::fprintf(out, "  faults            applied %llu, rejected %llu\n",
+                       static_cast<unsigned long long>(st.faults_applied),
+                       static_cast<unsigned long long>(st.faults_rejected));
+    (void)std::fprintf(out, "  control point err %s: max %.3f m, mean %.3f m, std %.3f m\n",
+                       sc.mode == Mode::Dp ? "(from set point)" : "(from track)", st.cp_err_max_m,
+                       st.cp_err_mean_m, st.cp_err_std_m);
     if (st.aborted_no_controller) {
-        std::fprintf(out, "  STOPPED: no controller answered (%d consecutive timeouts)\n",
-                     kMaxConsecutiveMissed);
+        (void)std::fprintf(out, "  STOPPED: no controller answered (%d consecutive timeouts)\n",
+                           kMaxConsecutiveMissed);
     }
     if (st.interrupted) {
-        std::fprintf(out, "  INTERRUPTED by signal\n");
+        (void)std::fprintf(out, "  INTERRUPTED by signal\n");
     }
 }
 

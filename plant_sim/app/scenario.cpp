@@ -22,27 +22,34 @@ using hfplant::TomlFile;
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-const std::vector<TableSchema> kSchema = {
-    {"", false, {}},
-    {"scenario",
-     false,
-     {"name", "description", "vessel", "mode", "duration_s", "dt_s", "meas_period_s",
-      "reply_timeout_s", "seed", "sensor_noise"}},
-    {"initial", false, {"pos_ned_m", "heading_deg", "vel_body_m_s", "yaw_rate_deg_s", "depth_m"}},
-    {"setpoint", false, {"pos_ned_m", "heading_deg", "depth_m"}},
-    {"track", false, {"accept_radius_m", "speed_m_s", "depth_m"}},
-    {"environment", false, {}},
-    {"environment.current", false, {"speed_m_s", "from_deg"}},
-    {"environment.wind", false, {"speed_m_s", "from_deg"}},
-    {"environment.waves",
-     false,
-     {"hs_m", "tp_s", "gamma", "from_deg", "first_order", "second_order", "components"}},
-    {"waypoint", true, {"north_m", "east_m", "heading_deg"}},
-    {"failure",
-     true,
-     {"at_s", "action", "thrusters", "power_group", "sensor", "angle_deg", "factor"}},
-    {"thrust", true, {"at_s", "thrust_N", "angle_deg"}},
-};
+// Built on first use (a static vector's constructor could throw before main).
+const std::vector<TableSchema> &schema()
+{
+    static const std::vector<TableSchema> s = {
+        {"", false, {}},
+        {"scenario",
+         false,
+         {"name", "description", "vessel", "mode", "duration_s", "dt_s", "meas_period_s",
+          "reply_timeout_s", "seed", "sensor_noise"}},
+        {"initial",
+         false,
+         {"pos_ned_m", "heading_deg", "vel_body_m_s", "yaw_rate_deg_s", "depth_m"}},
+        {"setpoint", false, {"pos_ned_m", "heading_deg", "depth_m"}},
+        {"track", false, {"accept_radius_m", "speed_m_s", "depth_m"}},
+        {"environment", false, {}},
+        {"environment.current", false, {"speed_m_s", "from_deg"}},
+        {"environment.wind", false, {"speed_m_s", "from_deg"}},
+        {"environment.waves",
+         false,
+         {"hs_m", "tp_s", "gamma", "from_deg", "first_order", "second_order", "components"}},
+        {"waypoint", true, {"north_m", "east_m", "heading_deg"}},
+        {"failure",
+         true,
+         {"at_s", "action", "thrusters", "power_group", "sensor", "angle_deg", "factor"}},
+        {"thrust", true, {"at_s", "thrust_N", "angle_deg"}},
+    };
+    return s;
+}
 
 bool file_exists(const std::string &p)
 {
@@ -56,7 +63,7 @@ std::string dir_of(const std::string &p)
     return slash == std::string::npos ? std::string(".") : p.substr(0, slash);
 }
 
-const std::pair<const char *, FaultAction> kActionNames[] = {
+constexpr std::pair<const char *, FaultAction> kActionNames[] = {
     {"fail", FaultAction::Fail},
     {"recover", FaultAction::Recover},
     {"stick_angle", FaultAction::StickAngle},
@@ -143,7 +150,8 @@ void read_failure(const TableReader &t, const Scenario &sc, Fault &f)
             }
             if (i == n_thr) {
                 char buf[96];
-                std::snprintf(buf, sizeof buf, "no thruster with id %g in the vessel file", id);
+                (void)std::snprintf(buf, sizeof buf, "no thruster with id %g in the vessel file",
+                                    id);
                 t.fail("thrusters", buf);
             }
             f.thruster_mask |= 1u << i;
@@ -166,7 +174,7 @@ void read_failure(const TableReader &t, const Scenario &sc, Fault &f)
 void load(const std::string &path, const std::string &repo_root, Scenario &out)
 {
     const TomlFile doc(path, "docs/scenarios.md");
-    doc.check_schema(kSchema);
+    doc.check_schema(schema());
 
     const TableReader ts = doc.need_table("scenario");
     out.name = ts.str("name");

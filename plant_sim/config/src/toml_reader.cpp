@@ -19,7 +19,7 @@ namespace
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// Largest file accepted (a vessel file is about 20 KB).
-constexpr std::streamoff kMaxFileBytes = 16 * 1024 * 1024;
+constexpr std::streamoff kMaxFileBytes = std::streamoff{16} * 1024 * 1024;
 
 std::string fmt_g(double v)
 {

@@ -40,7 +40,7 @@ class PlantImpl
 {
   public:
     PlantImpl(const VesselData &d, const Environment &env_in, const Options &opt_in)
-        : data(d), env(env_in), opt(opt_in)
+        : data(d), env(env_in), opt(opt_in), rng(opt_in.sensor_seed)
     {
         validate(d);
         if (!finite_env(env)) {
@@ -67,7 +67,6 @@ class PlantImpl
         }
         // samples on the RK4 stage grid (h/2): exact at every stage of aligned steps
         drift = SlowDrift(waves, d.drift, mode, 0.5 * opt.internal_dt_s);
-        rng.seed(opt.sensor_seed);
         update_loads();
     }
 
