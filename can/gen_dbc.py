@@ -97,10 +97,10 @@ DRV_STATUS = [
      "Motor winding temperature, degree Celsius. " + INV + " Invalid: not available.",
      {255: "Invalid"}),
     ("Faults", 23, 6, 1, 0, 0, 63, "", FAULTS_CM + " Same bits as in ThrFb.", None),
-    ("DriveFaults", 29, 8, 1, 0, 0, 255, "",
+    ("DriveFaults", 29, 8, 1, 0, 0, 127, "",
      "Drive fault bits: 1 OVERCURRENT, 2 DC_OVERVOLTAGE, 4 DC_UNDERVOLTAGE, 8 OVERTEMP, "
      "16 SENSOR (speed or angle sensor), 32 E2E (command frames rejected since the last status), "
-     "64 HEARTBEAT_LOST (controller heartbeat timed out), 128 reserved.", None),
+     "64 HEARTBEAT_LOST (controller heartbeat timed out); 128 reserved (refused).", None),
     ("RxErrors", 37, 8, 1, 0, 0, 255, "",
      "Command frames this drive rejected since power-up (CRC, counter, range, length), "
      "saturating at 255.", None),

@@ -1,6 +1,9 @@
 /// hf_can_dump: frames of the C codec for the Python check of tests/can/test_can_dbc.py.
 ///
 ///   hf_can_dump layout                  the codec's scaled-signal table, one JSON object a line
+///   hf_can_dump decode                  reads "ID#DATA" lines (candump -L's frame field) on
+///                                       stdin; per line one JSON object: the hf_can_unpack_*()
+///                                       status and, when 0, the values ("out", SI, null = NaN)
 ///   hf_can_dump frames LOG JSONL [N]    N frames per identifier (default 40) of all 49
 ///                                       identifiers, packed with a rolling counter per identifier:
 ///                                       LOG gets candump -L lines "(t) can0 ID#DATA", JSONL one
@@ -220,6 +223,73 @@ static int frames(const char *log_path, const char *json_path, unsigned n_per_id
     return 0;
 }
 
+static int decode_lines(void)
+{
+    char line[128];
+    while (fgets(line, sizeof line, stdin)) {
+        hf_can_frame_t fr = {0};
+        char *p = line;
+        char *end = NULL;
+        fr.id = (uint32_t)strtoul(p, &end, 16);
+        if (end == p || *end != '#') {
+            fprintf(stderr, "hf_can_dump: bad line: %s", line);
+            return 2;
+        }
+        p = end + 1;
+        while (fr.len < 8u && p[0] && p[1] && p[0] != '\n') {
+            const char hex[3] = {p[0], p[1], 0};
+            fr.data[fr.len++] = (uint8_t)strtoul(hex, NULL, 16);
+            p += 2;
+        }
+        uint8_t t = 0;
+        int st;
+        printf("{\"id\": %u, ", (unsigned)fr.id);
+        switch (hf_can_frame_kind(fr.id, &t)) {
+        case HF_CAN_KIND_HEARTBEAT: {
+            hf_can_heartbeat_t m;
+            st = hf_can_unpack_heartbeat(&fr, &m);
+            if (st == HF_CAN_OK) {
+                print_hb(stdout, "out", &m);
+                fputs(", ", stdout);
+            }
+            break;
+        }
+        case HF_CAN_KIND_THR_CMD: {
+            hf_can_thr_cmd_t m;
+            st = hf_can_unpack_thr_cmd(&fr, &m);
+            if (st == HF_CAN_OK) {
+                print_cmd(stdout, "out", &m);
+                fputs(", ", stdout);
+            }
+            break;
+        }
+        case HF_CAN_KIND_THR_FB: {
+            hf_can_thr_fb_t m;
+            st = hf_can_unpack_thr_fb(&fr, &m);
+            if (st == HF_CAN_OK) {
+                print_fb(stdout, "out", &m);
+                fputs(", ", stdout);
+            }
+            break;
+        }
+        case HF_CAN_KIND_DRV_STATUS: {
+            hf_can_drv_status_t m;
+            st = hf_can_unpack_drv_status(&fr, &m);
+            if (st == HF_CAN_OK) {
+                print_st(stdout, "out", &m);
+                fputs(", ", stdout);
+            }
+            break;
+        }
+        default:
+            st = 1; /* not a holdfast identifier */
+            break;
+        }
+        printf("\"thruster\": %u, \"status\": %d}\n", t, st);
+    }
+    return 0;
+}
+
 static int layout(void)
 {
     uint32_t n = 0;
@@ -244,6 +314,9 @@ int main(int argc, char **argv)
     if (argc == 2 && argv[1][0] == 'l') {
         return layout();
     }
+    if (argc == 2 && argv[1][0] == 'd') {
+        return decode_lines();
+    }
     if ((argc == 4 || argc == 5) && argv[1][0] == 'f') {
         const long n = argc == 5 ? strtol(argv[4], NULL, 10) : 40;
         if (n < 1 || n > 100000) {
@@ -252,6 +325,6 @@ int main(int argc, char **argv)
         }
         return frames(argv[2], argv[3], (unsigned)n);
     }
-    fprintf(stderr, "usage: hf_can_dump layout | frames LOG JSONL [N]\n");
+    fprintf(stderr, "usage: hf_can_dump layout | decode | frames LOG JSONL [N]\n");
     return 2;
 }

@@ -195,6 +195,95 @@ def test_frames__decode_with_dbc_counter_and_crc(db, dump):
           f"49 identifiers, counters and CRCs all good")
 
 
+def raw_limits(s):
+    """Valid raw range of a signal from the DBC's [min|max] (integers: the scales are exact)."""
+    return (round((s.minimum - s.offset) / s.scale), round((s.maximum - s.offset) / s.scale))
+
+
+def test_decode__random_raw_frames_refused_exactly_when_the_dbc_says(db):
+    """Frames built here bit by bit (not by the C codec nor by cantools' encoder): random raw
+    values inside, at and beyond each signal's DBC range, Invalid, reserved SpMode values and
+    corrupted CRCs. hf_can_dump decode must return OK exactly for the frames whose every signal
+    is Invalid or inside its DBC [min|max] (plus the heartbeat's documented rule: no mask bit at
+    or above NThrusters), HF_CAN_E_CRC (-4) for a wrong CRC, HF_CAN_E_RANGE (-5) otherwise, and
+    for accepted frames the values cantools decodes."""
+    import random
+    rnd = random.Random(20261218)
+    lines, expect = [], []
+    for m in db.messages:
+        for _ in range(80):
+            raw = {}
+            ok = True
+            sp_mode = None
+            if m.name.startswith("ThrCmd"):
+                sp_mode = rnd.choice([0, 0, 0, 1, 1, 1, 2, 3])
+                raw["SpMode"] = sp_mode
+                ok = sp_mode in (0, 1)
+            for s in m.signals:
+                if s.name in ("CRC", "SpMode"):
+                    continue
+                if s.multiplexer_ids is not None:
+                    if sp_mode not in (0, 1):
+                        if s.multiplexer_ids == [0]:
+                            raw[s.name] = rnd.getrandbits(s.length)  # any bits under a bad mode
+                        continue
+                    if sp_mode not in s.multiplexer_ids:
+                        continue
+                full = (1 << s.length) - 1
+                lo, hi = raw_limits(s)
+                invalid = bool(s.choices) and str(s.choices.get(full)) == "Invalid"
+                r = rnd.random()
+                if r < 0.45:
+                    v = rnd.randint(lo, hi)
+                elif r < 0.55 and invalid:
+                    v = full
+                elif r < 0.75:
+                    v = rnd.choice([lo, hi, max(lo - 1, 0), min(hi + 1, full)])
+                else:
+                    v = rnd.getrandbits(s.length)
+                raw[s.name] = v
+                if not ((invalid and v == full) or lo <= v <= hi):
+                    ok = False
+            if m.name == "CtrlHeartbeat" and raw["NThrusters"] <= 16:
+                n = raw["NThrusters"]
+                if (raw["EnabledMask"] >> n) or (raw["AvailableMask"] >> n):
+                    ok = False
+            word = 0
+            for s in m.signals:
+                if s.name in raw:
+                    word |= raw[s.name] << s.start
+            data = bytearray(word.to_bytes(8, "little"))
+            data[7] = e2e_crc(m.frame_id, data)
+            corrupt = rnd.random() < 0.1
+            if corrupt:
+                data[7] ^= rnd.randint(1, 255)
+            lines.append(f"{m.frame_id:03X}#{data.hex().upper()}")
+            expect.append((m, bytes(data), -4 if corrupt else (0 if ok else -5)))
+    r = subprocess.run([os.environ["HF_CAN_DUMP"], "decode"], input="\n".join(lines) + "\n",
+                       check=True, capture_output=True, text=True)
+    got = [json.loads(x) for x in r.stdout.splitlines()]
+    assert len(got) == len(expect)
+    tally = {0: 0, -4: 0, -5: 0}
+    for (m, data, want), g, line in zip(expect, got, lines):
+        assert g["status"] == want, (line, m.name, g, want)
+        tally[want] += 1
+        if want != 0:
+            continue
+        phys = m.decode(data, decode_choices=False)
+        named = m.decode(data, decode_choices=True)
+        for name, c_out in g["out"].items():
+            s = m.get_signal_by_name(name)
+            if c_out is None:
+                assert str(named[name]) == "Invalid", (line, name)
+            else:
+                assert math.isclose(phys[name], wire(name, s.unit, c_out), rel_tol=2e-6,
+                                    abs_tol=1e-3 * s.scale), (line, name, phys[name], c_out)
+        assert set(g["out"]) == set(phys) - {"CRC"}, line
+    assert min(tally.values()) > 200, tally
+    print(f"\n{len(lines)} hand-built frames: {tally[0]} accepted, {tally[-5]} refused for "
+          f"range, {tally[-4]} for CRC, all as the DBC says")
+
+
 def test_frames__log_is_candump_l(dump):
     _, _, _, log = dump
     with open(log, encoding="ascii") as f:
