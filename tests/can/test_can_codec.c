@@ -491,6 +491,13 @@ static void test_can__wrong_length_identifier_or_crc_is_refused(void **state)
     f = f0;
     f.id = HF_CAN_ID_THR_FB + 4; /* same payload, another thruster: the data ID catches it */
     assert_int_equal(hf_can_unpack_thr_fb(&f, &out), HF_CAN_E_CRC);
+    /* SocketCAN can_id with the extended (bit 31), remote (30) or error (29) flag */
+    const uint32_t flags[] = {0x80000000u, 0x40000000u, 0x20000000u};
+    for (size_t k = 0; k < 3; ++k) {
+        f = f0;
+        f.id = flags[k] | f0.id;
+        assert_int_equal(hf_can_unpack_thr_fb(&f, &out), HF_CAN_E_ID);
+    }
     assert_int_equal(hf_can_unpack_thr_fb(NULL, &out), HF_CAN_E_ARG);
     assert_int_equal(hf_can_unpack_thr_fb(&f0, NULL), HF_CAN_E_ARG);
     assert_int_equal(hf_can_unpack_thr_fb(&f0, &out), HF_CAN_OK);
