@@ -55,7 +55,8 @@ typedef enum {
 
 /// One classic CAN frame as SocketCAN's struct can_frame carries it (11-bit identifier).
 typedef struct {
-    uint32_t id;     ///< identifier, 0..0x7FF
+    uint32_t id;     ///< identifier, 0..0x7FF; SocketCAN's can_id as received (with its
+                     ///< EFF / RTR / ERR flag bits set it is not a holdfast frame: HF_CAN_E_ID)
     uint8_t len;     ///< payload length, 0..8 (8 for every holdfast frame)
     uint8_t data[8]; ///< payload
 } hf_can_frame_t;
