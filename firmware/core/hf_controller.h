@@ -133,7 +133,7 @@ typedef enum {
     HF_CTL_PENDING_TRACK = 2      ///< a waypoint track (pending_wp, pending_n)
 } hf_ctl_pending_t;
 
-/// Controller state: every sub-module's state, no pointers. About 24 kB in double, 13 kB in float
+/// Controller state: every sub-module's state, no pointers. 26.7 kB in double, 14.1 kB in float
 /// (the two allocators share a union inside hf_alloc_t).
 typedef struct {
     hf_controller_config_t cfg;

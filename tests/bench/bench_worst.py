@@ -8,7 +8,7 @@ bench_worst.c), each dump is one "part" with a "totals:" line. The first 64 part
 measured regions (the dump's own overhead), whose median is subtracted from every tick.
 
 Usage: tests/bench/bench_worst.py --prog build/<dir>/tests/bench/bench_worst [--ticks 100000]
-       [--out FILE.md]
+       [--budget B] [--out FILE.md]
 Exit status 0 when the program ran and every output was within limits.
 """
 import argparse
@@ -24,13 +24,16 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--prog", required=True)
     ap.add_argument("--ticks", type=int, default=100000)
+    ap.add_argument("--budget", type=int, default=None,
+                    help="minimum-power work budget (0: unbounded; default: HF_MP_WORK_BUDGET)")
     ap.add_argument("--out")
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as td:
         cg = os.path.join(td, "cg.out")
         p = subprocess.run(["valgrind", "--tool=callgrind", "--combine-dumps=yes",
                             "--dump-instr=no", "--callgrind-out-file=" + cg, a.prog,
-                            "--distribution", str(a.ticks)],
+                            "--distribution", str(a.ticks)] +
+                           ([] if a.budget is None else [str(a.budget)]),
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         if p.returncode != 0:
             sys.stderr.write(p.stderr[-2000:] + p.stdout)
