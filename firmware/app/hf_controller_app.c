@@ -24,11 +24,6 @@ hf_real_t hf_ctlapp_max_sp_dist_m(const hf_vessel_t *v)
 static hf_status_t core_init(hf_ctlapp_t *a, hf_real_t dt_s)
 {
     hf_status_t st = hf_controller_config_default(&a->cfg, &a->vessel, dt_s);
-    /* The core requires depth_filter_s >= 2 dt (its default 0.5 s refuses dt > 0.25 s, e.g. the
-     * tanker's 2 Hz measurements, even for a vessel without a depth loop). */
-    if (st == HF_OK && a->cfg.depth_filter_s < HF_R(2.0) * dt_s) {
-        a->cfg.depth_filter_s = HF_R(2.0) * dt_s;
-    }
     if (st == HF_OK) {
         st = hf_controller_init(&a->ctl, &a->vessel, &a->cfg);
     }

@@ -27,7 +27,8 @@ hf_status_t hf_controller_config_default(hf_controller_config_t *cfg, const hf_v
     }
     hf_alloc_config_default(&cfg->alloc);
     cfg->alloc.method = vessel->alloc_method;
-    cfg->depth_filter_s = HF_R(0.5);
+    /* 0.5 s, or 2 ticks if that is longer (the alpha-beta filter needs at least 2 dt). */
+    cfg->depth_filter_s = hf_max(HF_R(0.5), HF_R(2.0) * dt_s);
     /* Capacity bound per axis: every column at its thruster's largest rating. */
     hf_cfgmat_t cm;
     for (unsigned j = 0; j < HF_DOF; ++j) {
@@ -72,11 +73,25 @@ hf_status_t hf_controller_init(hf_controller_t *self, const hf_vessel_t *vessel,
     self->configured = false;
     self->n_thr = 0;
     if (vessel == NULL || cfg == NULL || !hf_isfinite(cfg->dt_s) ||
-        !hf_isfinite(cfg->depth_filter_s) || vessel->n_thrusters > HF_MAX_THRUSTERS) {
+        vessel->n_thrusters > HF_MAX_THRUSTERS) {
         return HF_E_ARG;
     }
-    if (!(cfg->dt_s > HF_R(0.0)) || !(cfg->depth_filter_s >= HF_R(2.0) * cfg->dt_s)) {
+    if (!(cfg->dt_s > HF_R(0.0))) {
         return HF_E_RANGE;
+    }
+    /* The depth filter's time constant matters only with a depth loop (a vessel without one,
+     * e.g. the tanker at 2 Hz, may leave any value there). */
+    bool has_vert = false;
+    for (uint32_t i = 0; i < vessel->n_thrusters; ++i) {
+        has_vert = has_vert || vessel->thr[i].type == HF_THR_VERTICAL;
+    }
+    if (vessel->depth.enabled && has_vert) {
+        if (!hf_isfinite(cfg->depth_filter_s)) {
+            return HF_E_ARG;
+        }
+        if (!(cfg->depth_filter_s >= HF_R(2.0) * cfg->dt_s)) {
+            return HF_E_RANGE;
+        }
     }
     if (!hf_isfinite(vessel->control_point_m[0]) || !hf_isfinite(vessel->control_point_m[1])) {
         return HF_E_ARG;
@@ -147,8 +162,9 @@ hf_status_t hf_controller_init(hf_controller_t *self, const hf_vessel_t *vessel,
         self->mass[j] = vessel->mass_diag[j];
         self->damp[j] = vessel->damp_lin[j];
     }
-    /* Alpha-beta filter with a double pole at -1/tau (critically damped). */
-    const hf_real_t r = cfg->dt_s / cfg->depth_filter_s;
+    /* Alpha-beta filter with a double pole at -1/tau (critically damped); unused without a
+     * depth loop. */
+    const hf_real_t r = self->depth_on ? cfg->dt_s / cfg->depth_filter_s : HF_R(0.0);
     self->depth_alpha = HF_R(2.0) * r;
     self->depth_beta = r * r;
     self->configured = true;

@@ -55,8 +55,10 @@ typedef struct {
     /// |tau| clamp of the PID per axis (N, N, N m) and the bound on |F_I|. Default: the sum of
     /// the thrusters' contributions to each axis (an upper bound of the capacity).
     hf_real_t tau_max[HF_DOF];
-    /// Depth filter time constant, s (> 0): alpha-beta gains for a critically damped
-    /// tracking filter with this time constant. Default 0.5 s.
+    /// Depth filter time constant, s (>= 2 dt_s): alpha-beta gains for a critically damped
+    /// tracking filter with this time constant. Default max(0.5 s, 2 dt_s). Checked and used
+    /// only when the vessel has a depth loop (depth.enabled and a vertical thruster); any
+    /// value, NaN included, is accepted otherwise.
     hf_real_t depth_filter_s;
 } hf_controller_config_t;
 

@@ -728,6 +728,36 @@ static void test_controller__init_rejects_bad_setups(void **state)
     assert_true(o.thr.cmd[0].thrust_N == HF_R(0.0));
 }
 
+static void
+test_controller__slow_ticks_init_without_depth_loop_and_depth_filter_follows(void **state)
+{
+    (void)state;
+    static hf_controller_t ctl;
+    /* The tanker at 2 Hz (no depth loop): the defaults init, and any depth filter value is
+     * ignored, NaN included. */
+    hf_vessel_t v = hf_test_tanker();
+    hf_controller_config_t cfg;
+    assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.5)), HF_OK);
+    assert_true(cfg.depth_filter_s == HF_R(1.0));
+    assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
+    cfg.depth_filter_s = HF_R(0.1);
+    assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
+    cfg.depth_filter_s = (hf_real_t)NAN;
+    assert_int_equal(hf_controller_init(&ctl, &v, &cfg), HF_OK);
+    /* The ROV (depth loop) at 2 Hz: the default becomes 2 ticks; shorter is refused. */
+    const hf_vessel_t r = hf_test_rov();
+    assert_int_equal(hf_controller_config_default(&cfg, &r, HF_R(0.5)), HF_OK);
+    assert_true(cfg.depth_filter_s == HF_R(1.0));
+    assert_int_equal(hf_controller_init(&ctl, &r, &cfg), HF_OK);
+    cfg.depth_filter_s = HF_R(0.9);
+    assert_int_equal(hf_controller_init(&ctl, &r, &cfg), HF_E_RANGE);
+    cfg.depth_filter_s = (hf_real_t)NAN;
+    assert_int_equal(hf_controller_init(&ctl, &r, &cfg), HF_E_ARG);
+    /* At 20 Hz the default stays 0.5 s. */
+    assert_int_equal(hf_controller_config_default(&cfg, &r, HF_R(0.05)), HF_OK);
+    assert_true(cfg.depth_filter_s == HF_R(0.5));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -742,6 +772,8 @@ int main(void)
         cmocka_unit_test(test_controller__zero_commands_until_first_measurement),
         cmocka_unit_test(test_controller__dp_set_point_jump_gives_no_thrust_spike),
         cmocka_unit_test(test_controller__init_rejects_bad_setups),
+        cmocka_unit_test(
+            test_controller__slow_ticks_init_without_depth_loop_and_depth_filter_follows),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
