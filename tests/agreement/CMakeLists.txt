@@ -21,3 +21,24 @@ add_test(NAME test_plant__includes_no_firmware_header
          COMMAND ${Python3_EXECUTABLE} ${here}/check_plant_includes.py ${PROJECT_SOURCE_DIR}/plant_sim)
 add_test(NAME test_plant__include_guard_self_test
          COMMAND ${Python3_EXECUTABLE} ${here}/check_plant_includes.py --self-test)
+
+# The configure-time closure check of plant_sim itself can fail: it passes a clean project and
+# refuses a firmware link, a $<LINK_ONLY:> firmware link and a firmware include directory.
+set(indep_src ${here}/independence)
+foreach(case clean link link_only include)
+  add_test(NAME test_plant__independence_check_${case}
+           COMMAND ${CMAKE_COMMAND} -G ${CMAKE_GENERATOR} -S ${indep_src}
+                   -B ${CMAKE_CURRENT_BINARY_DIR}/independence_${case}
+                   -DCASE=${case} -DHF_PLANT_CMAKE_DIR=${PROJECT_SOURCE_DIR}/plant_sim/cmake)
+endforeach()
+set_tests_properties(test_plant__independence_check_clean PROPERTIES
+                     PASS_REGULAR_EXPRESSION "independence check passed")
+set_tests_properties(test_plant__independence_check_link PROPERTIES
+                     PASS_REGULAR_EXPRESSION "plant_b links hf_core_f64"
+                     FAIL_REGULAR_EXPRESSION "independence check passed")
+set_tests_properties(test_plant__independence_check_link_only PROPERTIES
+                     PASS_REGULAR_EXPRESSION "plant_b links hf_port"
+                     FAIL_REGULAR_EXPRESSION "independence check passed")
+set_tests_properties(test_plant__independence_check_include PROPERTIES
+                     PASS_REGULAR_EXPRESSION "plant_b \\(through other_lib\\) includes .*fake_firmware/core"
+                     FAIL_REGULAR_EXPRESSION "independence check passed")
