@@ -1,5 +1,6 @@
-# tests/plant_app: the LCM types and the hf-plant application (scenario loader, CLI, CSV,
-# lockstep over LCM). Only where the plant is built (host, host-release, host-asan presets).
+# tests/plant_app: the LCM types (wherever they are built) and the hf-plant application
+# (scenario loader, CLI, CSV, lockstep over LCM; only where the plant is built: host,
+# host-release, host-asan presets).
 if(NOT TARGET hf_lcm_c)
   return()
 endif()
@@ -20,13 +21,16 @@ set_tests_properties(test_lcm_types PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPU
 add_test(NAME test_lcm_types__checker_self_test COMMAND ${HF_TEST_PY} ${here}/check_lcm_types.py --self-test)
 add_test(NAME test_lcm_types__fixed_size_only COMMAND ${HF_TEST_PY} ${here}/check_lcm_types.py ${HF_LCM_FILES})
 
-# Scenario loader (GoogleTest; links the app library, not the physics).
-find_package(GTest REQUIRED)
-add_executable(test_scenario test_scenario.cpp)
-target_compile_definitions(test_scenario PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(test_scenario PRIVATE hf_plant_app GTest::gtest GTest::gtest_main)
-hf_target_warnings(test_scenario)
-add_test(NAME test_scenario COMMAND test_scenario)
+# Scenario loader (GoogleTest; links the app library, not the physics). Only where the plant
+# is built; the LCM type tests above and below run wherever the types are.
+if(TARGET hf_plant_app)
+  find_package(GTest REQUIRED)
+  add_executable(test_scenario test_scenario.cpp)
+  target_compile_definitions(test_scenario PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(test_scenario PRIVATE hf_plant_app GTest::gtest GTest::gtest_main)
+  hf_target_warnings(test_scenario)
+  add_test(NAME test_scenario COMMAND test_scenario)
+endif()
 if(HF_LCM_TYPES_JAR)
   add_test(NAME test_lcm_types__java_jar_has_all_types
            COMMAND ${HF_TEST_PY} ${here}/check_lcm_types.py --jar ${HF_LCM_TYPES_JAR} ${HF_LCM_FILES})
