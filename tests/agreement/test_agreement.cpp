@@ -4,10 +4,12 @@
 // tests/support/hf_test_vessels.h (for tests that cannot read files) must agree with the loaded
 // files too. The plant may not link the firmware (plant_sim/CMakeLists.txt); this test may.
 //
-// usage: test_agreement [--self-test]
+// usage: test_agreement [--self-test] [--root DIR]
 //   (default)    compare; print the values and every difference; exit 1 on any difference
 //   --self-test  perturb each compared quantity in turn (relative 1e-6) and check that the
-//                comparison reports exactly that one difference: no comparison is dead
+//                comparison then reports exactly one new or changed difference: no comparison
+//                is dead (also when the files and builders already differ somewhere)
+//   --root DIR   read DIR/config/vessels/*.toml instead of the source tree's
 #include "hfplant/vessel_file.hpp"
 
 #include "hf_test_vessels.h"
@@ -23,7 +25,7 @@
 namespace
 {
 
-const std::string kRoot = HF_SOURCE_DIR;
+std::string g_root = HF_SOURCE_DIR;
 
 // hf_real_t is double in the host build the plant is built with; a float core would round.
 constexpr double kRelTol = sizeof(hf_real_t) == sizeof(double) ? 1e-12 : 2e-7;
@@ -212,7 +214,7 @@ struct Loaded {
 
 bool load(const char *rel, hf_vessel_t (*builder)(), Loaded &out)
 {
-    out.file = kRoot + "/" + rel;
+    out.file = g_root + "/" + rel;
     char err[512] = {0};
     if (fw_load(hf_vessel_load, out.file.c_str(), &out.fw, err, sizeof err) != 0) {
         std::printf("FAIL firmware loader: %s\n", err);
@@ -261,7 +263,17 @@ std::vector<Compare> compare_all(const Loaded &l, const char *rel, long perturb_
 
 int main(int argc, char **argv)
 {
-    const bool self_test = argc > 1 && std::strcmp(argv[1], "--self-test") == 0;
+    bool self_test = false;
+    for (int i = 1; i < argc; ++i) {
+        if (std::strcmp(argv[i], "--self-test") == 0) {
+            self_test = true;
+        } else if (std::strcmp(argv[i], "--root") == 0 && i + 1 < argc) {
+            g_root = argv[++i];
+        } else {
+            std::printf("usage: test_agreement [--self-test] [--root DIR]\n");
+            return 2;
+        }
+    }
     struct Ship {
         const char *rel;
         hf_vessel_t (*builder)();
@@ -295,7 +307,12 @@ int main(int argc, char **argv)
             for (long k = 0; k < n; ++k) {
                 const std::vector<Compare> p =
                     compare_all(l, s.rel, sec == 0 ? k : -1, sec == 1 ? k : -1);
-                const std::size_t extra = p[sec].diffs().size() - base[sec].diffs().size();
+                // differences that are new or changed by the perturbation
+                std::size_t extra = 0;
+                for (const std::string &d : p[sec].diffs()) {
+                    const auto &b = base[sec].diffs();
+                    extra += std::find(b.begin(), b.end(), d) == b.end() ? 1U : 0U;
+                }
                 if (extra == 1) {
                     ++detected;
                 } else {
