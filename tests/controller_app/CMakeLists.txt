@@ -19,9 +19,12 @@ function(hf_controller_unit_test name)
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout" TIMEOUT 300)
 endfunction()
-hf_controller_unit_test(test_lcm_bridge ${here}/test_lcm_bridge.c)
-hf_controller_unit_test(test_controller_app ${here}/test_controller_app.c
-                        ${PROJECT_SOURCE_DIR}/firmware/app/hf_controller_app.c)
+# The codec and app tests compare with double-precision references: double core only.
+if(HF_REAL_DOUBLE)
+  hf_controller_unit_test(test_lcm_bridge ${here}/test_lcm_bridge.c)
+  hf_controller_unit_test(test_controller_app ${here}/test_controller_app.c
+                          ${PROJECT_SOURCE_DIR}/firmware/app/hf_controller_app.c)
+endif()
 add_executable(test_rt ${here}/test_rt.c)
 target_include_directories(test_rt PRIVATE ${CMOCKA_INCLUDE_DIR})
 target_compile_definitions(test_rt PRIVATE _POSIX_C_SOURCE=200809L)
