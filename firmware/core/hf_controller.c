@@ -427,6 +427,12 @@ void hf_controller_step(hf_controller_t *self, const hf_controller_input_t *in,
     }
     ei.z_valid = in->z_valid;
     hf_ekf_step(&self->ekf, &ei, &st->est);
+    if (in->heading_valid || in->vel_valid || in->yaw_rate_valid) {
+        const hf_ekf_aux_t aux = {
+            in->heading_rad, in->heading_valid,  {in->vel_body_m_s[0], in->vel_body_m_s[1]},
+            in->vel_valid,   in->yaw_rate_rad_s, in->yaw_rate_valid};
+        hf_ekf_update_aux(&self->ekf, &aux, &st->est);
+    }
     switch (st->est.meas) {
     case HF_EKF_MEAS_MISSING:
         self->count.meas_missing++;

@@ -70,6 +70,16 @@ typedef struct {
     bool z_valid;      ///< false: no position reference this tick
     hf_real_t depth_m; ///< measured depth, m (down positive)
     bool depth_valid;
+    /// Optional sensors, each a new sample this tick (false = none; all false = the estimator
+    /// uses position and heading only): a compass heading without a position fix, rad (the
+    /// heading often comes faster than the fix); body velocity over ground (surge, sway), m/s;
+    /// yaw rate, rad/s. Fused by the EKF on their own (hf_ekf_input_t aux_*).
+    hf_real_t heading_rad;
+    bool heading_valid;
+    hf_real_t vel_body_m_s[2];
+    bool vel_valid;
+    hf_real_t yaw_rate_rad_s;
+    bool yaw_rate_valid;
     /// Thruster readiness, a thruster mask (bit i = thruster index i); a thruster not ready gets
     /// zero thrust and is left out of the allocation in this tick.
     hf_thr_mask_t ready;

@@ -68,7 +68,11 @@ hf_status_t hf_ekf_config_default(hf_ekf_config_t *cfg, const hf_vessel_t *vesse
         cfg->acc_noise[j] = HF_R(0.05) * a;
         /* The bias of x and y is scaled by the surge mass (it is an earth-frame force). */
         const hf_real_t mb = j < 2U ? vessel->mass_diag[0] : m;
-        cfg->bias_std0[j] = a * mb;
+        /* The bias holds the environment's load and what the linear damping misses of the
+         * hull's (quadratic) one: at least the force of max_accel, and at least the damping
+         * force at max_speed (a ROV's current load is many times its m a_max). */
+        const hf_real_t vmax = vessel->max_speed[j] > HF_R(0.0) ? vessel->max_speed[j] : HF_R(0.0);
+        cfg->bias_std0[j] = hf_max(a * mb, vessel->damp_lin[j] * vmax);
         /* The bias may wander over its whole range in about 1000 hull time constants m / d
          * (a turning ROV sees its current force rotate within a minute; a tanker's
          * environment drifts over hours). */
@@ -78,6 +82,8 @@ hf_status_t hf_ekf_config_default(hf_ekf_config_t *cfg, const hf_vessel_t *vesse
         cfg->vel_std0[j] = vessel->max_speed[j] > HF_R(0.0) ? vessel->max_speed[j] : HF_R(0.1);
     }
     cfg->gate_chi2 = HF_R(25.0);
+    cfg->vel_meas_std = HF_R(0.05);
+    cfg->yaw_rate_meas_std = HF_R(0.05) * deg;
     cfg->max_consecutive_rejects = 50U;
     return HF_OK;
 }
@@ -122,7 +128,8 @@ hf_status_t hf_ekf_init(hf_ekf_t *self, const hf_ekf_config_t *cfg)
     self->configured = false;
     self->initialised = false;
     if (cfg == NULL || !hf_isfinite(cfg->dt_s) || !hf_isfinite(cfg->wave_omega_rad_s) ||
-        !hf_isfinite(cfg->wave_zeta) || !hf_isfinite(cfg->gate_chi2)) {
+        !hf_isfinite(cfg->wave_zeta) || !hf_isfinite(cfg->gate_chi2) ||
+        !hf_isfinite(cfg->vel_meas_std) || !hf_isfinite(cfg->yaw_rate_meas_std)) {
         return HF_E_ARG;
     }
     for (unsigned j = 0; j < HF_DOF; ++j) {
@@ -140,7 +147,8 @@ hf_status_t hf_ekf_init(hf_ekf_t *self, const hf_ekf_config_t *cfg)
     }
     if (!(cfg->dt_s > HF_R(0.0)) || !(cfg->wave_omega_rad_s > HF_R(0.0)) ||
         !(cfg->wave_zeta > HF_R(0.0)) || !(cfg->wave_zeta < HF_R(1.0)) ||
-        !(cfg->gate_chi2 > HF_R(0.0)) || cfg->max_consecutive_rejects < 1U) {
+        !(cfg->gate_chi2 > HF_R(0.0)) || cfg->max_consecutive_rejects < 1U ||
+        !(cfg->vel_meas_std > HF_R(0.0)) || !(cfg->yaw_rate_meas_std > HF_R(0.0))) {
         return HF_E_RANGE;
     }
     self->cfg = *cfg;
@@ -159,6 +167,20 @@ hf_status_t hf_ekf_init(hf_ekf_t *self, const hf_ekf_config_t *cfg)
     self->phi_w[1][0] = -ea * w0 * w0 / wd * sw;
     self->phi_w[1][1] = ea * (cw - a / wd * sw);
 
+    /* Velocity decay over dt, exact for the linear damping (explicit Euler, 1 - dt d/m, goes
+     * unstable for dt d/m > 2: a ROV in its quadratic-damping regime reaches that at 10 Hz).
+     * nu(t + dt) = phi nu + g a for a constant acceleration a: phi = e^(-k dt), g = (1 - phi)/k,
+     * k = d/m. */
+    for (unsigned j = 0; j < HF_DOF; ++j) {
+        const hf_real_t k = cfg->damp[j] / cfg->mass[j];
+        if (k * dt > HF_R(1e-6)) {
+            self->vel_phi[j] = hf_exp(-k * dt);
+            self->vel_gain[j] = (HF_R(1.0) - self->vel_phi[j]) / k;
+        } else {
+            self->vel_phi[j] = HF_R(1.0) - k * dt;
+            self->vel_gain[j] = dt;
+        }
+    }
     self->vel_scale[0] = HF_R(1.0);
     self->vel_scale[1] = cfg->mass[0] / cfg->mass[1];
     self->vel_scale[2] = HF_R(1.0);
@@ -177,6 +199,12 @@ hf_status_t hf_ekf_init(hf_ekf_t *self, const hf_ekf_config_t *cfg)
         /* Stationary var(w) = q / (4 zeta w0) for this oscillator: q from the expected std. */
         self->q_diag[wave_w(j)] = HF_R(4.0) * zeta * w0 * sq(cfg->wave_std[j]) * dt;
     }
+    /* Auxiliary measurements: sensor noise plus the WF motion this filter does not model as
+     * a velocity (its std about w0 wave_std). */
+    self->r_aux[0] = self->r_diag[2];
+    self->r_aux[1] = sq(cfg->vel_meas_std) + sq(w0 * cfg->wave_std[0]);
+    self->r_aux[2] = sq(cfg->vel_meas_std) + sq(w0 * cfg->wave_std[1]);
+    self->r_aux[3] = sq(cfg->yaw_rate_meas_std) + sq(w0 * cfg->wave_std[2]);
     set_pattern(self);
     self->configured = true;
     hf_ekf_reset(self);
@@ -209,6 +237,11 @@ void hf_ekf_reset(hf_ekf_t *self)
     self->n_bad_tau = 0;
     self->n_cov_reset = 0;
     self->consecutive_rejects = 0;
+    self->n_aux_fused = 0;
+    self->n_aux_gated = 0;
+    self->n_aux_nan = 0;
+    self->tried_fix = false;
+    self->fresh_start = false;
 }
 
 /// Prediction over dt with the thrust tau ([DP-tanker] eq. 1-2 linearised at low speed).
@@ -232,16 +265,17 @@ static void predict(hf_ekf_t *self, const hf_real_t tau[HF_DOF])
     f[IY][IU] = dt * sn;
     f[IY][IV] = dt * cs;
     f[IPSI][IR] = dt;
-    f[IU][IU] = HF_R(1.0) - dt * c->damp[0] / c->mass[0];
-    f[IU][IPSI] = dt * k0 * (-sn * bx + cs * by);
-    f[IU][IBX] = dt * k0 * cs;
-    f[IU][IBY] = dt * k0 * sn;
-    f[IV][IV] = HF_R(1.0) - dt * c->damp[1] / c->mass[1];
-    f[IV][IPSI] = dt * k1 * (-cs * bx - sn * by);
-    f[IV][IBX] = -dt * k1 * sn;
-    f[IV][IBY] = dt * k1 * cs;
-    f[IR][IR] = HF_R(1.0) - dt * c->damp[2] / c->mass[2];
-    f[IR][IBN] = dt;
+    const hf_real_t *ph = self->vel_phi, *g = self->vel_gain;
+    f[IU][IU] = ph[0];
+    f[IU][IPSI] = g[0] * k0 * (-sn * bx + cs * by);
+    f[IU][IBX] = g[0] * k0 * cs;
+    f[IU][IBY] = g[0] * k0 * sn;
+    f[IV][IV] = ph[1];
+    f[IV][IPSI] = g[1] * k1 * (-cs * bx - sn * by);
+    f[IV][IBX] = -g[1] * k1 * sn;
+    f[IV][IBY] = g[1] * k1 * cs;
+    f[IR][IR] = ph[2];
+    f[IR][IBN] = g[2];
     for (unsigned j = 0; j < HF_DOF; ++j) {
         const unsigned ip = wave_p(j), iw = wave_w(j);
         f[ip][ip] = self->phi_w[0][0];
@@ -254,9 +288,9 @@ static void predict(hf_ekf_t *self, const hf_real_t tau[HF_DOF])
     x[IX] += dt * (cs * u - sn * v);
     x[IY] += dt * (sn * u + cs * v);
     x[IPSI] = hf_wrap_pi(x[IPSI] + dt * r);
-    x[IU] += dt * ((tau[0] - c->damp[0] * u) / c->mass[0] + k0 * (cs * bx + sn * by));
-    x[IV] += dt * ((tau[1] - c->damp[1] * v) / c->mass[1] + k1 * (-sn * bx + cs * by));
-    x[IR] += dt * ((tau[2] - c->damp[2] * r) / c->mass[2] + bn);
+    x[IU] = ph[0] * u + g[0] * (tau[0] / c->mass[0] + k0 * (cs * bx + sn * by));
+    x[IV] = ph[1] * v + g[1] * (tau[1] / c->mass[1] + k1 * (-sn * bx + cs * by));
+    x[IR] = ph[2] * r + g[2] * (tau[2] / c->mass[2] + bn);
     for (unsigned j = 0; j < HF_DOF; ++j) {
         const unsigned ip = wave_p(j), iw = wave_w(j);
         const hf_real_t p = x[ip], w = x[iw];
@@ -405,6 +439,68 @@ static hf_ekf_meas_t update(hf_ekf_t *self, const hf_real_t z[HF_EKF_M], hf_real
     return HF_EKF_MEAS_FUSED;
 }
 
+/// Scalar update z = x[i] (+ x[k] when k < HF_EKF_N) + noise of variance r; the innovation is
+/// wrapped for a heading. Gated at gate_chi2 (1 DOF). Returns true when fused.
+static bool scalar_update(hf_ekf_t *self, unsigned i, unsigned k, hf_real_t z, hf_real_t r,
+                          bool wrap)
+{
+    hf_real_t innov = z - self->x[i] - (k < HF_EKF_N ? self->x[k] : HF_R(0.0));
+    if (wrap) {
+        innov = hf_wrap_pi(innov);
+    }
+    /* P h into fp[:, 0]; S = h P h + r. */
+    for (unsigned q = 0; q < HF_EKF_N; ++q) {
+        self->fp[q][0] = self->p[q][i] + (k < HF_EKF_N ? self->p[q][k] : HF_R(0.0));
+    }
+    const hf_real_t sv = self->fp[i][0] + (k < HF_EKF_N ? self->fp[k][0] : HF_R(0.0)) + r;
+    if (!(sv > HF_R(0.0)) || !(innov * innov <= self->cfg.gate_chi2 * sv)) {
+        self->n_aux_gated++;
+        return false;
+    }
+    const hf_real_t inv = HF_R(1.0) / sv;
+    for (unsigned q = 0; q < HF_EKF_N; ++q) {
+        self->x[q] += self->fp[q][0] * inv * innov;
+    }
+    self->x[IPSI] = hf_wrap_pi(self->x[IPSI]);
+    for (unsigned q = 0; q < HF_EKF_N; ++q) {
+        for (unsigned l = q; l < HF_EKF_N; ++l) {
+            const hf_real_t v = self->p[q][l] - self->fp[q][0] * self->fp[l][0] * inv;
+            self->p[q][l] = v;
+            self->p[l][q] = v;
+        }
+    }
+    self->n_aux_fused++;
+    return true;
+}
+
+/// The auxiliary measurements of this tick (heading without a fix, velocity, yaw rate).
+static void update_aux(hf_ekf_t *self, const hf_ekf_aux_t *a)
+{
+    if (a->psi_valid && !self->tried_fix) {
+        if (hf_isfinite(a->psi_rad)) {
+            /* a compass sees the WF yaw too: h picks psi + w_psi */
+            (void)scalar_update(self, IPSI, wave_w(2), a->psi_rad, self->r_aux[0], true);
+        } else {
+            self->n_aux_nan++;
+        }
+    }
+    if (a->vel_valid) {
+        if (hf_isfinite(a->vel_m_s[0]) && hf_isfinite(a->vel_m_s[1])) {
+            (void)scalar_update(self, IU, HF_EKF_N, a->vel_m_s[0], self->r_aux[1], false);
+            (void)scalar_update(self, IV, HF_EKF_N, a->vel_m_s[1], self->r_aux[2], false);
+        } else {
+            self->n_aux_nan++;
+        }
+    }
+    if (a->r_valid) {
+        if (hf_isfinite(a->r_rad_s)) {
+            (void)scalar_update(self, IR, HF_EKF_N, a->r_rad_s, self->r_aux[3], false);
+        } else {
+            self->n_aux_nan++;
+        }
+    }
+}
+
 /// A covariance with a non-finite or non-positive diagonal entry (or a non-finite state) is
 /// reset; this is a guard against float round-off, not part of the filter.
 static void guard(hf_ekf_t *self)
@@ -494,6 +590,18 @@ void hf_ekf_step(hf_ekf_t *self, const hf_ekf_input_t *in, hf_ekf_output_t *out)
             }
         }
     }
+    self->tried_fix = meas != HF_EKF_MEAS_MISSING;
+    self->fresh_start = meas == HF_EKF_MEAS_INIT || meas == HF_EKF_MEAS_REINIT;
     guard(self);
     fill_output(self, meas, nis, out);
+}
+
+void hf_ekf_update_aux(hf_ekf_t *self, const hf_ekf_aux_t *aux, hf_ekf_output_t *out)
+{
+    if (!self->configured || !self->initialised || self->fresh_start) {
+        return;
+    }
+    update_aux(self, aux);
+    guard(self);
+    fill_output(self, out->meas, out->nis, out);
 }

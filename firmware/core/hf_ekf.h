@@ -15,8 +15,9 @@
 /// Measurement: z = eta + [w_x, w_y, w_psi] + noise (position reference and gyro compass).
 /// The rotation R(psi) makes the model nonlinear, hence the EKF (Jacobians in hf_ekf.c).
 ///
-/// Discretisation: explicit Euler for the LF part, the exact transition of the (linear) wave
-/// oscillator; sparse F P F^T over a fixed non-zero pattern. All storage in the state struct.
+/// Discretisation: explicit Euler for the pose, the exact decay of the damped velocity, the
+/// exact transition of the (linear) wave oscillator; sparse F P F^T over a fixed non-zero pattern.
+/// All storage in the state struct.
 #ifndef HF_EKF_H
 #define HF_EKF_H
 
@@ -51,6 +52,11 @@ typedef struct {
     /// Innovation gate on the squared Mahalanobis distance (chi-square, 3 DOF); a measurement
     /// above it is rejected. 0 < gate. Default 25 (a good measurement exceeds it with p ~ 1e-5).
     hf_real_t gate_chi2;
+    /// Noise std of the auxiliary measurements (hf_ekf_update_aux): body velocity over
+    /// ground m/s, yaw rate rad/s (> 0). Defaults 0.05 m/s, 0.05 deg/s. The filter adds the WF
+    /// motion's velocity variance (w0 wave_std)^2 to them (the WF velocity is not a state).
+    hf_real_t vel_meas_std;
+    hf_real_t yaw_rate_meas_std;
     /// After this many consecutive rejected (not missing, not NaN) measurements the filter
     /// accepts that the position reference really jumped and re-initialises on it (>= 1).
     uint32_t max_consecutive_rejects;
@@ -64,6 +70,18 @@ typedef struct {
     /// allocator's achieved tau). A non-finite value is treated as zero and counted.
     hf_real_t tau_prev[HF_DOF];
 } hf_ekf_input_t;
+
+/// Auxiliary measurements of one tick (hf_ekf_update_aux), each fused on its own (a scalar
+/// update gated at gate_chi2 with 1 DOF) when its flag is set. A non-finite value flagged
+/// valid is not fused and counted (n_aux_nan).
+typedef struct {
+    hf_real_t psi_rad;    ///< a compass heading taken without a position fix, rad, any range
+    bool psi_valid;       ///< ignored when this tick's hf_ekf_step fused or tried a fix
+    hf_real_t vel_m_s[2]; ///< body velocity over ground, surge and sway, m/s (log / DVL)
+    bool vel_valid;
+    hf_real_t r_rad_s; ///< yaw rate, rad/s (rate gyro)
+    bool r_valid;
+} hf_ekf_aux_t;
 
 /// Outcome of the measurement this tick.
 typedef enum {
@@ -104,6 +122,8 @@ typedef struct {
     hf_real_t r_diag[HF_EKF_M];  ///< measurement noise variances
     hf_real_t p0_diag[HF_EKF_N]; ///< initial covariance (diagonal)
     hf_real_t vel_scale[HF_DOF]; ///< m_u / m_u, m_u / m_v, m_r / m_r: b_s -> nu' scaling
+    hf_real_t vel_phi[HF_DOF];   ///< velocity decay over dt, e^(-dt d/m) per axis
+    hf_real_t vel_gain[HF_DOF];  ///< (1 - vel_phi) m / d: velocity gain of a constant nu', s
     /* counters */
     uint32_t n_fused;
     uint32_t n_missing;
@@ -113,6 +133,12 @@ typedef struct {
     uint32_t n_bad_tau;
     uint32_t n_cov_reset; ///< covariance found non-finite / non-positive: reset
     uint32_t consecutive_rejects;
+    uint32_t n_aux_fused; ///< auxiliary scalar measurements fused
+    uint32_t n_aux_gated; ///< auxiliary scalar measurements rejected at the gate
+    uint32_t n_aux_nan;   ///< auxiliary measurements flagged valid but not finite
+    hf_real_t r_aux[4];   ///< variances of the auxiliary measurements: psi, u, v, r
+    bool tried_fix;       ///< this tick's hf_ekf_step had a position fix (fused or not)
+    bool fresh_start;     ///< this tick's hf_ekf_step (re)initialised the filter
 } hf_ekf_t;
 
 /// Defaults derived from the vessel: mass and damping from mass_diag, damp_lin; w0 = 2 pi /
@@ -137,6 +163,12 @@ void hf_ekf_reset(hf_ekf_t *self);
 /// filter is initialised), then fuse z (or not: missing, NaN, gated). Never fails; the output
 /// is finite. Cost: about 4k multiply-adds (sparse prediction, 3-measurement update).
 void hf_ekf_step(hf_ekf_t *self, const hf_ekf_input_t *in, hf_ekf_output_t *out);
+
+/// After hf_ekf_step in the same tick: fuse the auxiliary measurements (heading without a fix,
+/// velocity, yaw rate) and refresh out (eta, nu, bias, WF, std; meas and nis unchanged). Does
+/// nothing before the filter is initialised or right after an (re)initialisation. Never fails.
+/// Cost: about 500 multiply-adds per fused scalar.
+void hf_ekf_update_aux(hf_ekf_t *self, const hf_ekf_aux_t *aux, hf_ekf_output_t *out);
 
 #ifdef __cplusplus
 }

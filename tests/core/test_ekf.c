@@ -605,6 +605,174 @@ static void test_ekf__config_default_takes_vessel_noise_levels(void **state)
     assert_int_equal(hf_ekf_init(&ekf, &c), HF_E_RANGE);
 }
 
+/* A ROV whose hull has quadratic damping (the plant's X = 60 u + 1423 u|u| etc.) while the
+ * filter models it linearly (the damping linearised at the track's operating point): between
+ * 1 Hz position fixes the model's velocity is wrong by tens of percent whenever the speed is
+ * away from that point; the 10 Hz log velocity, yaw rate and compass between fixes hold it. */
+typedef struct {
+    double pos_rms, vel_rms, psi_rms_deg;
+    uint32_t gated, aux_fused, aux_gated;
+} rov_run_t;
+
+static rov_run_t run_rov_quadratic(bool aux)
+{
+    hf_vessel_t v;
+    memset(&v, 0, sizeof v);
+    const double m[3] = {120.0, 180.0, 25.0}, dl[3] = {60.0, 150.0, 20.0};
+    const double dq[3] = {1423.14, 5642.56, 510.33};
+    /* the filter's damping: rov_ukwial.toml's damp_lin (tools/derive_damping.py) */
+    const double dfilt[3] = {793.0, 2540.0, 154.0};
+    for (int j = 0; j < 3; ++j) {
+        v.mass_diag[j] = (hf_real_t)m[j];
+        v.damp_lin[j] = (hf_real_t)dfilt[j];
+    }
+    v.max_speed[0] = HF_R(1.0);
+    v.max_speed[1] = HF_R(0.5);
+    v.max_speed[2] = (hf_real_t)(30.0 * DEG);
+    v.max_accel[0] = HF_R(0.2);
+    v.max_accel[1] = HF_R(0.1);
+    v.max_accel[2] = (hf_real_t)(20.0 * DEG);
+    v.wave_peak_period_s = HF_R(6.0);
+    v.wave_damping = HF_R(0.1);
+    v.depth.enabled = true;
+    hf_ekf_config_t c;
+    assert_int_equal(hf_ekf_config_default(&c, &v, HF_R(0.1)), HF_OK);
+    c.meas_std[0] = c.meas_std[1] = HF_R(0.1);
+    static hf_ekf_t f;
+    assert_int_equal(hf_ekf_init(&f, &c), HF_OK);
+    rng_t r = {77, 0, 0.0};
+    double eta[3] = {0, 0, 0}, nu[3] = {0, 0, 0};
+    double se_p = 0, se_v = 0, se_psi = 0;
+    long n = 0;
+    double tau[3] = {0, 0, 0};
+    for (long k = 0; k < 6000; ++k) {
+        const double t = 0.1 * (double)k;
+        hf_ekf_input_t in;
+        memset(&in, 0, sizeof in);
+        for (int j = 0; j < 3; ++j) {
+            in.tau_prev[j] = (hf_real_t)tau[j];
+        }
+        /* thrust of a track: surges, crabs and turns of a few hundred N (N m: tens) */
+        tau[0] = 600.0 * sin(2.0 * PI_D * t / 60.0);
+        tau[1] = 300.0 * sin(2.0 * PI_D * t / 45.0 + 1.0);
+        tau[2] = 40.0 * sin(2.0 * PI_D * t / 30.0 + 2.0);
+        for (int q = 0; q < 10; ++q) {
+            const double h = 0.01, cs = cos(eta[2]), sn = sin(eta[2]);
+            for (int j = 0; j < 3; ++j) {
+                const double tj = (double)in.tau_prev[j];
+                nu[j] += h * (tj - dl[j] * nu[j] - dq[j] * nu[j] * fabs(nu[j])) / m[j];
+            }
+            eta[0] += h * (cs * nu[0] - sn * nu[1]);
+            eta[1] += h * (sn * nu[0] + cs * nu[1]);
+            eta[2] += h * nu[2];
+        }
+        in.z_valid = k % 10 == 0;
+        in.z[0] = (hf_real_t)(eta[0] + 0.1 * rng_normal(&r));
+        in.z[1] = (hf_real_t)(eta[1] + 0.1 * rng_normal(&r));
+        in.z[2] = (hf_real_t)(eta[2] + 0.5 * DEG * rng_normal(&r));
+        hf_ekf_output_t o;
+        hf_ekf_step(&f, &in, &o);
+        if (aux) {
+            hf_ekf_aux_t a;
+            memset(&a, 0, sizeof a);
+            a.psi_rad = (hf_real_t)(eta[2] + 0.5 * DEG * rng_normal(&r));
+            a.psi_valid = true;
+            a.vel_m_s[0] = (hf_real_t)(nu[0] + 0.01 * rng_normal(&r));
+            a.vel_m_s[1] = (hf_real_t)(nu[1] + 0.01 * rng_normal(&r));
+            a.vel_valid = true;
+            a.r_rad_s = (hf_real_t)(nu[2] + 0.05 * DEG * rng_normal(&r));
+            a.r_valid = true;
+            hf_ekf_update_aux(&f, &a, &o);
+        }
+        if (t > 60.0) {
+            se_p += pow((double)o.eta[0] - eta[0], 2) + pow((double)o.eta[1] - eta[1], 2);
+            se_v += pow((double)o.nu[0] - nu[0], 2) + pow((double)o.nu[1] - nu[1], 2);
+            se_psi += pow(atan2(sin((double)o.eta[2] - eta[2]), cos((double)o.eta[2] - eta[2])), 2);
+            ++n;
+        }
+    }
+    rov_run_t res = {
+        sqrt(se_p / (double)n), sqrt(se_v / (double)n), sqrt(se_psi / (double)n) / DEG, f.n_gated,
+        f.n_aux_fused,          f.n_aux_gated};
+    return res;
+}
+
+static void test_ekf__velocity_and_heading_between_fixes_hold_a_mismodelled_rov(void **state)
+{
+    (void)state;
+    const rov_run_t a = run_rov_quadratic(false), b = run_rov_quadratic(true);
+    printf("ROV, quadratic hull, linear model: fixes only: position rms %.3f m, velocity rms "
+           "%.3f m/s, heading rms %.2f deg, fixes gated %u; with velocity, yaw rate, compass at "
+           "10 Hz: %.3f m, %.4f m/s, %.2f deg, fixes gated %u (aux fused %u, gated %u)\n",
+           a.pos_rms, a.vel_rms, a.psi_rms_deg, a.gated, b.pos_rms, b.vel_rms, b.psi_rms_deg,
+           b.gated, b.aux_fused, b.aux_gated);
+    assert_true(b.pos_rms < 0.5 * a.pos_rms);
+    assert_true(b.vel_rms < 0.25 * a.vel_rms);
+    assert_true(b.psi_rms_deg < 0.5 * a.psi_rms_deg);
+    assert_true(b.pos_rms < 0.3);
+    assert_true(b.vel_rms < 0.05);
+    assert_true(b.aux_fused > 4U * 5000U);
+}
+
+static void test_ekf__aux_measurements_bad_values_and_order(void **state)
+{
+    (void)state;
+    hf_ekf_config_t c = tanker_cfg();
+    static hf_ekf_t f;
+    assert_int_equal(hf_ekf_init(&f, &c), HF_OK);
+    hf_ekf_input_t in;
+    memset(&in, 0, sizeof in);
+    hf_ekf_output_t o;
+    hf_ekf_aux_t a;
+    memset(&a, 0, sizeof a);
+    a.vel_valid = true;
+    a.r_valid = true;
+    /* Before the first fix: nothing happens. */
+    hf_ekf_step(&f, &in, &o);
+    hf_ekf_update_aux(&f, &a, &o);
+    assert_int_equal(f.n_aux_fused, 0);
+    /* The tick that initialises: ignored too (the state is the measurement). */
+    in.z_valid = true;
+    hf_ekf_step(&f, &in, &o);
+    hf_ekf_update_aux(&f, &a, &o);
+    assert_int_equal(f.n_aux_fused, 0);
+    /* Then: u, v and r fused; a compass sample in a tick with a fix is ignored. */
+    hf_ekf_step(&f, &in, &o);
+    a.psi_valid = true;
+    hf_ekf_update_aux(&f, &a, &o);
+    assert_int_equal(f.n_aux_fused, 3);
+    in.z_valid = false;
+    hf_ekf_step(&f, &in, &o);
+    hf_ekf_update_aux(&f, &a, &o);
+    assert_int_equal(f.n_aux_fused, 7);
+    /* NaN: counted, not fused, the estimate stays finite. */
+    a.vel_m_s[0] = (hf_real_t)NAN;
+    a.r_rad_s = (hf_real_t)INFINITY;
+    a.psi_valid = false;
+    hf_ekf_step(&f, &in, &o);
+    hf_ekf_update_aux(&f, &a, &o);
+    assert_int_equal(f.n_aux_fused, 7);
+    assert_int_equal(f.n_aux_nan, 2);
+    /* A wild velocity is gated. */
+    a.vel_m_s[0] = HF_R(50.0);
+    a.vel_m_s[1] = HF_R(0.0);
+    a.r_valid = false;
+    hf_ekf_step(&f, &in, &o);
+    hf_ekf_update_aux(&f, &a, &o);
+    assert_int_equal(f.n_aux_gated, 1);
+    assert_int_equal(f.n_aux_fused, 8);
+    for (int j = 0; j < 3; ++j) {
+        assert_true(hf_isfinite(o.eta[j]) && hf_isfinite(o.nu[j]));
+    }
+    assert_true(fabs((double)o.nu[0]) < 0.1);
+    /* Bad noise levels are refused. */
+    c.vel_meas_std = HF_R(0.0);
+    assert_int_equal(hf_ekf_init(&f, &c), HF_E_RANGE);
+    c = tanker_cfg();
+    c.yaw_rate_meas_std = (hf_real_t)NAN;
+    assert_int_equal(hf_ekf_init(&f, &c), HF_E_ARG);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -617,6 +785,8 @@ int main(void)
         cmocka_unit_test(test_ekf__heading_wraps_through_pi),
         cmocka_unit_test(test_ekf__init_rejects_bad_config),
         cmocka_unit_test(test_ekf__config_default_takes_vessel_noise_levels),
+        cmocka_unit_test(test_ekf__velocity_and_heading_between_fixes_hold_a_mismodelled_rov),
+        cmocka_unit_test(test_ekf__aux_measurements_bad_values_and_order),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
