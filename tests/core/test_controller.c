@@ -64,9 +64,23 @@ static void cmd_force(const hf_vessel_t *v, const hf_thrmap_output_t *c, double 
     }
 }
 
+/* The test plants' own linear hull damping (N s/m, N s/m, N m s/rad), not the vessel file's
+ * damp_lin (the controller's model, derived from the full plant's quadratic loads at an
+ * operating point: tools/derive_damping.py): the tanker's older estimate, the ROV's linear
+ * part. So the controller runs against a hull it does not model exactly. */
+static void hull_damping(const hf_vessel_t *v, double d[3])
+{
+    const bool tanker = (double)v->length_m > 100.0;
+    d[0] = tanker ? 1.0e6 : 60.0;
+    d[1] = tanker ? 4.0e6 : 150.0;
+    d[2] = tanker ? 1.0e10 : 20.0;
+}
+
 static void plant_step(plant_t *p, const hf_vessel_t *v, const double tau[3], double heave,
                        double dt)
 {
+    double damp[3];
+    hull_damping(v, damp);
     const int nsub = 10;
     const double h = dt / nsub;
     for (int k = 0; k < nsub; ++k) {
@@ -76,8 +90,7 @@ static void plant_step(plant_t *p, const hf_vessel_t *v, const double tau[3], do
         const double ucb = c * p->cur[0] + s * p->cur[1], vcb = -s * p->cur[0] + c * p->cur[1];
         const double nur[3] = {p->nu[0] - ucb, p->nu[1] - vcb, p->nu[2]};
         for (int j = 0; j < 3; ++j) {
-            p->nu[j] +=
-                h * (tau[j] + fb[j] - (double)v->damp_lin[j] * nur[j]) / (double)v->mass_diag[j];
+            p->nu[j] += h * (tau[j] + fb[j] - damp[j] * nur[j]) / (double)v->mass_diag[j];
         }
         p->eta[0] += h * (c * p->nu[0] - s * p->nu[1]);
         p->eta[1] += h * (s * p->nu[0] + c * p->nu[1]);
@@ -255,7 +268,15 @@ static double track_dist(double x, double y)
 static void run_rov_track(hf_mask_t ready, const char *label)
 {
     static hf_controller_t ctl;
-    const hf_vessel_t v = hf_test_rov();
+    hf_vessel_t v = hf_test_rov();
+    /* This test plant is linear (the full plant's damping is quadratic, which the vessel file's
+     * damp_lin linearises at the 0.3 m/s track's operating point): the controller is told the
+     * test hull's damping, so the test checks guidance, allocation and depth, not the model. */
+    double d_hull[3];
+    hull_damping(&v, d_hull);
+    for (int j = 0; j < 3; ++j) {
+        v.damp_lin[j] = (hf_real_t)d_hull[j];
+    }
     hf_controller_config_t cfg;
     assert_int_equal(hf_controller_config_default(&cfg, &v, HF_R(0.05)), HF_OK);
     /* Estimator told the simulated sensors' noise (the WF model is the default for a
