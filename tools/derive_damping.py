@@ -18,6 +18,8 @@ difference of the load written here from the [plant.*] tables of the vessel file
 equations as plant_sim/model/src/hull.cpp, re-implemented: this tool reads the tables, it
 does not call the plant). Printed: the slope per operating point and their mean, the line to
 put in the vessel file. Only the diagonal is used (the estimator has no cross terms).
+--eig (DP scenarios of the tanker): the eigenvalues of the linearised closed loop with the
+vessel file's [control] PD gains at the control point (docs/control.md).
 """
 import argparse
 import math
@@ -145,11 +147,51 @@ def operating_points(sc, speed, r_max_deg):
     return out
 
 
+def closed_loop_eig(vf, sc, env):
+    """DP stability check (tanker): eigenvalues of the plant's 3-DOF motion at rest at the set
+    point, linearised, under the vessel's [control] PD at the control point (no lever-arm
+    moment, as hf_controller; the integral and bias are slow and left out: the mean load at rest
+    is fed forward). Perfect state feedback, ideal thrusters: a positive real part is an
+    instability of the gains on this hull, before any estimator or thruster lag."""
+    h, ctl = vf["plant"]["hull"], vf["control"]
+    m = h["mass_kg"]
+    M = np.array([[m - h["x_udot"], 0, 0], [0, m - h["y_vdot"], m * h.get("xg_m", 0.0) - h["y_rdot"]],
+                  [0, m * h.get("xg_m", 0.0) - h["y_rdot"], h["iz_kg_m2"] - h["n_rdot"]]])
+    kp, kd = np.array(ctl["kp"]), np.array(ctl["kd"])
+    cpx, cpy = vf["vessel"]["control_point_m"]
+    psi0 = math.radians(sc["setpoint"]["heading_deg"])
+    sp = sc["setpoint"]["pos_ned_m"]
+    tau_ff = -tanker_load(vf, [0.0, 0.0, 0.0], psi0, env)
+
+    def f(x):
+        n, e, psi, u, v, r = x
+        c, s_ = math.cos(psi), math.sin(psi)
+        ex, ey = sp[0] - (n + c * cpx - s_ * cpy), sp[1] - (e + s_ * cpx + c * cpy)
+        eb = np.array([c * ex + s_ * ey, -s_ * ex + c * ey, math.remainder(psi0 - psi, 2 * math.pi)])
+        edot = np.array([-(u - r * cpy), -(v + r * cpx), -r])
+        tau = kp * eb + kd * edot + tau_ff
+        acc = np.linalg.solve(M, tau + tanker_load(vf, [u, v, r], psi, env))
+        return np.array([c * u - s_ * v, s_ * u + c * v, r, *acc])
+
+    c0, s0 = math.cos(psi0), math.sin(psi0)
+    x0 = np.array([sp[0] - c0 * cpx + s0 * cpy, sp[1] - s0 * cpx - c0 * cpy, psi0, 0, 0, 0])
+    steps = [1e-3, 1e-3, 1e-5, 1e-4, 1e-4, 1e-6]
+    jac = np.zeros((6, 6))
+    for k in range(6):
+        a, b = x0.copy(), x0.copy()
+        a[k] += steps[k]
+        b[k] -= steps[k]
+        jac[:, k] = (f(a) - f(b)) / (2.0 * steps[k])
+    return sorted(np.linalg.eigvals(jac), key=lambda z: -z.real)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("vessel")
     ap.add_argument("scenarios", nargs="+")
     ap.add_argument("--speed", type=float, help="track speed, m/s (default: the scenario's)")
+    ap.add_argument("--eig", action="store_true",
+                    help="DP (tanker): closed-loop eigenvalues of the [control] PD on the plant")
     a = ap.parse_args(argv)
     vf = load(a.vessel)
     model = vf["plant"]["model"]
@@ -163,6 +205,11 @@ def main(argv=None):
             d = slope(fn, vf, nu, psi, env)
             rows.append(np.diag(d))
             used.append(axes)
+        if a.eig and model == "tanker3" and sc["scenario"]["mode"] == "dp":
+            ev = closed_loop_eig(vf, sc, env)
+            print(f"  closed loop, largest real parts: " + ", ".join(
+                f"{z.real:+.5f}{z.imag:+.5f}j" for z in ev[:3:2]) + (
+                "  UNSTABLE" if ev[0].real > 0 else ""))
             print(f"{os.path.basename(path)}: {label}: damping {np.diag(d)[0]:.3g} N s/m, "
                   f"{np.diag(d)[1]:.3g} N s/m, {np.diag(d)[2]:.3g} N m s/rad; "
                   f"cross terms Y_r {d[1, 2]:.3g}, N_v {d[2, 1]:.3g}")
