@@ -245,7 +245,8 @@ hf_status_t hf_controller_set_track(hf_controller_t *self, const hf_waypoint_t *
     }
     for (uint32_t i = 0; i < n; ++i) {
         if (!hf_isfinite(wp[i].x_m) || !hf_isfinite(wp[i].y_m) || !hf_isfinite(wp[i].psi_rad) ||
-            !hf_isfinite(wp[i].z_m)) {
+            !hf_isfinite(wp[i].z_m) || !hf_isfinite(wp[i].speed_m_s) ||
+            wp[i].speed_m_s < HF_R(0.0)) {
             return HF_E_ARG;
         }
     }

@@ -186,6 +186,9 @@ static void start_leg(hf_guid_t *self)
     }
     self->leg_speed =
         along_limit(self->leg_dir[0], self->leg_dir[1], self->eta_r[2], self->cfg.v_max);
+    if (w->speed_m_s > HF_R(0.0)) {
+        self->leg_speed = hf_min(self->leg_speed, w->speed_m_s); /* the mission's speed */
+    }
     self->leg_accel =
         along_limit(self->leg_dir[0], self->leg_dir[1], self->eta_r[2], self->cfg.a_max);
     self->s = HF_R(0.0);
@@ -210,7 +213,8 @@ hf_status_t hf_guid_set_track(hf_guid_t *self, const hf_waypoint_t *wp, uint32_t
     }
     for (uint32_t i = 0; i < n; ++i) {
         if (!hf_isfinite(wp[i].x_m) || !hf_isfinite(wp[i].y_m) || !hf_isfinite(wp[i].psi_rad) ||
-            !hf_isfinite(wp[i].z_m)) {
+            !hf_isfinite(wp[i].z_m) || !hf_isfinite(wp[i].speed_m_s) ||
+            wp[i].speed_m_s < HF_R(0.0)) {
             self->n_bad_input++;
             return HF_E_ARG;
         }

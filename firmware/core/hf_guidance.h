@@ -40,6 +40,9 @@ typedef struct {
     hf_real_t x_m, y_m; ///< earth frame (north, east), m
     hf_real_t psi_rad;  ///< heading to take at this waypoint, rad
     hf_real_t z_m;      ///< depth on the leg towards this waypoint, m (down positive)
+    /// Largest speed along the leg towards this waypoint, m/s (>= 0, finite); 0 = the
+    /// vessel's limits alone (a speed above them is clamped to them).
+    hf_real_t speed_m_s;
 } hf_waypoint_t;
 
 /// Configuration.

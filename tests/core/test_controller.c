@@ -304,6 +304,7 @@ static void run_rov_track(hf_mask_t ready, const char *label)
         wp[i].y_m = (hf_real_t)paper_wp[i][1];
         wp[i].psi_rad = (hf_real_t)(paper_wp[i][2] * DEG);
         wp[i].z_m = (hf_real_t)paper_wp[i][3];
+        wp[i].speed_m_s = HF_R(0.0); /* the vessel's limits */
     }
     assert_int_equal(hf_controller_set_track(&ctl, wp, 6), HF_OK);
     hf_controller_output_t o;

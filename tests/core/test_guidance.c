@@ -156,6 +156,7 @@ static void load_paper_track(hf_waypoint_t wp[6])
         wp[i].y_m = (hf_real_t)paper_wp[i][1];
         wp[i].psi_rad = (hf_real_t)(paper_wp[i][2] * DEG);
         wp[i].z_m = (hf_real_t)paper_wp[i][3];
+        wp[i].speed_m_s = HF_R(0.0);
     }
 }
 
@@ -249,8 +250,8 @@ static void test_guidance__crabwise_leg_runs_at_the_sway_limit(void **state)
     const hf_real_t eta0[3] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
     hf_guid_reset(&g, eta0, HF_R(0.0));
     /* 20 m to starboard at heading 0, then 20 m diagonally at heading 0. */
-    const hf_waypoint_t wp[2] = {{HF_R(0.0), HF_R(20.0), HF_R(0.0), HF_R(0.0)},
-                                 {HF_R(20.0), HF_R(40.0), HF_R(0.0), HF_R(0.0)}};
+    const hf_waypoint_t wp[2] = {{HF_R(0.0), HF_R(20.0), HF_R(0.0), HF_R(0.0), HF_R(0.0)},
+                                 {HF_R(20.0), HF_R(40.0), HF_R(0.0), HF_R(0.0), HF_R(0.0)}};
     assert_int_equal(hf_guid_set_track(&g, wp, 2), HF_OK);
     hf_guid_input_t in = {{HF_R(0.0), HF_R(0.0), HF_R(0.0)}, HF_R(0.0)};
     hf_guid_output_t out;
@@ -282,8 +283,8 @@ static void test_guidance__track_waits_for_a_lagging_vessel(void **state)
     assert_int_equal(hf_guid_init(&g, &c), HF_OK);
     const hf_real_t eta0[3] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
     hf_guid_reset(&g, eta0, HF_R(0.0));
-    const hf_waypoint_t wp[2] = {{HF_R(5.0), HF_R(0.0), HF_R(0.0), HF_R(0.0)},
-                                 {HF_R(10.0), HF_R(0.0), HF_R(0.0), HF_R(0.0)}};
+    const hf_waypoint_t wp[2] = {{HF_R(5.0), HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0)},
+                                 {HF_R(10.0), HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0)}};
     assert_int_equal(hf_guid_set_track(&g, wp, 2), HF_OK);
     /* The vessel is stuck at the start: the reference flies leg 0 to waypoint 0 and waits
      * there for the vessel before leg 1. */
@@ -347,9 +348,50 @@ static void test_guidance__rejects_bad_input(void **state)
     assert_int_equal(hf_guid_set_track(&g, many, 5), HF_E_ARG);
 }
 
+static void test_guidance__waypoint_speed_limits_the_leg(void **state)
+{
+    (void)state;
+    const hf_vessel_t v = rov();
+    hf_guid_config_t c;
+    assert_int_equal(hf_guid_config_default(&c, &v, HF_R(0.05)), HF_OK);
+    hf_guid_t g;
+    assert_int_equal(hf_guid_init(&g, &c), HF_OK);
+    const hf_real_t eta0[3] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
+    hf_guid_reset(&g, eta0, HF_R(0.0));
+    /* 20 m ahead at 0.3 m/s, 20 m more at the vessel's limit (0), 20 m at 5 m/s (clamped). */
+    const hf_waypoint_t wp[3] = {{HF_R(20.0), HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.3)},
+                                 {HF_R(40.0), HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(0.0)},
+                                 {HF_R(60.0), HF_R(0.0), HF_R(0.0), HF_R(0.0), HF_R(5.0)}};
+    assert_int_equal(hf_guid_set_track(&g, wp, 3), HF_OK);
+    hf_guid_input_t in = {{HF_R(0.0), HF_R(0.0), HF_R(0.0)}, HF_R(0.0)};
+    hf_guid_output_t out;
+    memset(&out, 0, sizeof out);
+    double max_u[3] = {0, 0, 0};
+    for (int k = 0; k < 8000 && !out.track_done; ++k) {
+        hf_guid_step(&g, &in, &out);
+        if (out.leg < 3U) {
+            max_u[out.leg] = fmax(max_u[out.leg], fabs((double)out.eta_d_dot[0]));
+        }
+        for (int j = 0; j < 3; ++j) {
+            in.eta[j] = out.eta_d[j];
+        }
+    }
+    assert_true(out.track_done);
+    assert_true(fabs(max_u[0] - 0.3) < 1e-6);
+    assert_true(fabs(max_u[1] - (double)v.max_speed[0]) < 1e-6);
+    assert_true(fabs(max_u[2] - (double)v.max_speed[0]) < 1e-6);
+    /* A negative or non-finite speed is refused. */
+    hf_waypoint_t bad = wp[0];
+    bad.speed_m_s = HF_R(-0.1);
+    assert_int_equal(hf_guid_set_track(&g, &bad, 1), HF_E_ARG);
+    bad.speed_m_s = (hf_real_t)NAN;
+    assert_int_equal(hf_guid_set_track(&g, &bad, 1), HF_E_ARG);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_guidance__waypoint_speed_limits_the_leg),
         cmocka_unit_test(test_guidance__dp_jump_is_rate_limited_without_thrust_spike),
         cmocka_unit_test(test_guidance__dp_heading_takes_the_short_way_across_pi),
         cmocka_unit_test(test_guidance__rov_paper_track_passes_waypoints_within_limits),
