@@ -266,6 +266,13 @@ static int distribution(uint32_t n)
     if (wk_setup(NULL) != 0) {
         return 4;
     }
+    /* Warm-up, not measured: the first calls of libm functions go through the dynamic linker's
+     * lazy binding (hundreds of thousands of instructions once), which is not the allocator. */
+    for (uint32_t k = 0; k < 256u; ++k) {
+        hf_alloc_input_t in;
+        wk_input(n + k, &in);
+        hf_alloc_step(&g.a, &in, &g.out);
+    }
     for (uint32_t k = 0; k < 64u; ++k) {
         CALLGRIND_ZERO_STATS;
         CALLGRIND_DUMP_STATS;
