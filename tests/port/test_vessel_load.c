@@ -161,9 +161,12 @@ static void test_vessel_load__shuttle_tanker_has_the_dp_tanker_values_in_si(void
     assert_near_rel((double)g_v.length_m, 278.0);
     assert_near_rel((double)g_v.control_point_m[0], 120.0);
     assert_near_rel((double)g_v.mass_diag[2], 1.45e12);
-    assert_near_rel((double)g_v.damp_lin[1], 4.0e6);
-    /* Table 2 in SI */
-    assert_near_rel((double)g_v.gains.kp[2], 3.5e8);
+    assert_near_rel((double)g_v.damp_lin[1], 1.34e6);
+    /* [DP-tanker] Table 2 in SI, except the yaw gains (kp 2x, kd 6x Table 2: docs/vessel-file.md)
+     */
+    assert_near_rel((double)g_v.gains.kp[1], 7.6e4);
+    assert_near_rel((double)g_v.gains.kp[2], 7.0e8);
+    assert_near_rel((double)g_v.gains.kd[2], 1.86e10);
     assert_near_rel((double)g_v.gains.kd[0], 4.4e6);
     assert_near_rel((double)g_v.gains.ki[1], 7.6e2);
     assert_near_rel((double)g_v.gains.ti_s, 100.0);
