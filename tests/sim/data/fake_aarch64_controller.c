@@ -9,9 +9,14 @@
 #include <unistd.h>
 
 static volatile sig_atomic_t stop;
-static void on_term(int sig) { (void)sig; stop = 1; }
+static void on_term(int sig)
+{
+    (void)sig;
+    stop = 1;
+}
 
-int main(int argc, char **argv) {
+int main(int argc, char **argv)
+{
     struct sockaddr_in a;
     int one = 1, i;
     int s = socket(AF_INET, SOCK_DGRAM, 0);
@@ -26,10 +31,12 @@ int main(int argc, char **argv) {
     }
     signal(SIGTERM, on_term);
     printf("fake aarch64 controller:");
-    for (i = 1; i < argc; i++) printf(" %s", argv[i]);
+    for (i = 1; i < argc; i++)
+        printf(" %s", argv[i]);
     printf("\n");
     fflush(stdout);
-    while (!stop) pause();
+    while (!stop)
+        pause();
     printf("fake aarch64 controller summary: stopped by SIGTERM\n");
     return 0;
 }
