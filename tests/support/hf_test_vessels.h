@@ -1,10 +1,10 @@
 /// @file hf_test_vessels.h
-/// The two shipped vessels (config/vessels/*.toml: thrusters, power groups, [DP-tanker] Table 2
-/// gains for the tanker) as C builders, for tests and benchmarks that link only the core and
-/// cannot read files. One copy, included by tests/core/test_controller.c and
-/// tests/bench/bench_control.c. Header-only: every function is static inline.
-/// Every number equals what hf_vessel_load gives for the file (thruster names excepted):
-/// tests/agreement/test_agreement.cpp compares them and fails on any drift.
+/// The two shipped vessels (config/vessels/*.toml: thrusters, power groups, gains: for the tanker
+/// [DP-tanker] Table 2 with the file's raised yaw gains) as C builders, for tests and benchmarks
+/// that link only the core and cannot read files. One copy, included by
+/// tests/core/test_controller.c and tests/bench/bench_control.c. Header-only: every function is
+/// static inline. Every number equals what hf_vessel_load gives for the file (thruster names
+/// excepted): tests/agreement/test_agreement.cpp compares them and fails on any drift.
 #ifndef HF_TEST_VESSELS_H
 #define HF_TEST_VESSELS_H
 
@@ -79,8 +79,8 @@ static inline hf_vessel_t hf_test_tanker(void)
     v.alloc_method = HF_ALLOC_MINPOWER;
     v.length_m = HF_R(278.0);
     v.control_point_m[0] = HF_R(120.0);
-    const double m[3] = {1.92e8, 3.10e8, 1.45e12}, d[3] = {1.0e6, 4.0e6, 1.0e10};
-    const double kp[3] = {5.1e4, 7.6e4, 3.5e8}, kd[3] = {4.4e6, 6.6e6, 3.1e9};
+    const double m[3] = {1.92e8, 3.10e8, 1.45e12}, d[3] = {1.14e5, 1.34e6, 1.09e10};
+    const double kp[3] = {5.1e4, 7.6e4, 7.0e8}, kd[3] = {4.4e6, 6.6e6, 1.86e10};
     const double ki[3] = {5.1e2, 7.6e2, 3.6e6};
     const double vmax[3] = {0.5, 0.3, 0.3 * HF_TV_DEG}, amax[3] = {0.01, 0.005, 0.01 * HF_TV_DEG};
     hf_tv_set_axes(&v, m, d, kp, kd, ki, vmax, amax);
@@ -106,7 +106,7 @@ static inline hf_vessel_t hf_test_rov(void)
     }
     v.alloc_method = HF_ALLOC_WALSH;
     v.length_m = HF_R(1.5);
-    const double m[3] = {120, 180, 25}, d[3] = {60, 150, 20};
+    const double m[3] = {120, 180, 25}, d[3] = {793, 2540, 154};
     const double kp[3] = {800, 800, 300}, kd[3] = {600, 700, 120}, ki[3] = {40, 40, 15};
     const double vmax[3] = {1.0, 0.5, 30 * HF_TV_DEG}, amax[3] = {0.2, 0.1, 20 * HF_TV_DEG};
     hf_tv_set_axes(&v, m, d, kp, kd, ki, vmax, amax);
