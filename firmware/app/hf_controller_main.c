@@ -28,7 +28,7 @@ enum {
 /// SCHED_FIFO priority of the real-time loop.
 #define RT_PRIORITY 40
 /// Stack pre-faulted before the loop.
-#define RT_STACK_BYTES (256U * 1024U)
+#define RT_STACK_BYTES ((size_t)256U * 1024U)
 /// Messages handled at most per real-time tick (the rest wait for the next tick).
 #define MAX_RX_PER_TICK 256
 
