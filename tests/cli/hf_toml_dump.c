@@ -44,13 +44,13 @@ int main(int argc, char **argv)
         return 2;
     }
     for (int a = 1; a < argc; ++a) {
-        const hf_toml_status_t st = hf_toml_load(&doc, argv[a], err, sizeof err);
+        const hf_port_status_t st = hf_toml_load(&doc, argv[a], err, sizeof err);
         (void)fputs("{\"file\": ", stdout);
         put_str(argv[a]);
-        (void)printf(", \"ok\": %s, \"err\": ", st == HF_TOML_OK ? "true" : "false");
+        (void)printf(", \"ok\": %s, \"err\": ", st == HF_PORT_OK ? "true" : "false");
         put_str(err);
         (void)fputs(", \"entries\": [", stdout);
-        for (uint32_t e = 0; st == HF_TOML_OK && e < doc.n_entries; ++e) {
+        for (uint32_t e = 0; st == HF_PORT_OK && e < doc.n_entries; ++e) {
             const hf_toml_entry_t *en = &doc.entries[e];
             (void)fputs(e > 0 ? ", [" : "[", stdout);
             put_str(hf_toml_table_name(&doc, en->table));
