@@ -53,7 +53,7 @@ def tanker():
     out.append(f"rho_water_kg_m3 = {fmt(RHO_W)}")
     out.append(f"rho_air_kg_m3 = {fmt(RHO_A)}")
     out.append("")
-    out.append("# Seed 001 eq. 3-6. m = rho * displacement; Iz = m (0.25 L)^2 (radius of gyration 0.25 L);")
+    out.append("# [DP-tanker] eq. 3-6. m = rho * displacement; Iz = m (0.25 L)^2 (radius of gyration 0.25 L);")
     out.append("# added mass: Clarke et al. (1983) regressions (sway, yaw) and Soeding (surge) from L, B, T, Cb;")
     out.append("# Y_rdot is used for N_vdot too (symmetric A(0), eq. 3). D(0) acts on the velocity relative")
     out.append("# to the water; it is the low-speed linear part of the current drag: the slope of the quadratic")
@@ -76,7 +76,7 @@ def tanker():
     cx = [0.10 * math.cos(a) for a in g]
     cy = [0.65 * math.sin(a) * abs(math.sin(a)) for a in g]
     cn = [-0.02 * math.sin(2 * a) for a in g]
-    out.append("# Seed 001 eq. 7-11. Angle of attack gamma_c = atan2(v_r, u_r) (0 = relative flow from ahead),")
+    out.append("# [DP-tanker] eq. 7-11. Angle of attack gamma_c = atan2(v_r, u_r) (0 = relative flow from ahead),")
     out.append("# loads -1/2 rho V^2 [B T cx, L T cy, L^2 T cn] (drag-positive coefficients). cx = 0.10 cos g")
     out.append("# (loaded tanker resistance, OCIMF-type magnitude), cy = 0.65 sin g |sin g| (cross-flow shape,")
     out.append("# deep water), cn = -0.02 sin 2g: a viscous residual only, the Munk moment is in C_A (eq. 5).")
@@ -102,7 +102,7 @@ def tanker():
         wcn.append(cya * (sl + 0.18 * (math.pi / 2 - a)))
     af = B * 9.5 + 30.0 * 18.0
     as_ = L * 9.5 + 35.0 * 18.0 + 150.0
-    out.append("# Seed 001 eq. 12. Blendermann (1994) coefficient model (as in Fossen 2011 sec. 10.1) with")
+    out.append("# [DP-tanker] eq. 12. Blendermann (1994) coefficient model (as in Fossen 2011 sec. 10.1) with")
     out.append("# loaded-tanker-like parameters CD_t 0.70, CD_l 0.90, delta 0.40 and the side-area centroid")
     out.append("# 0.04 L aft of midship (accommodation aft): cx = CD_l cos g / den, cy = CD_t sin g / den,")
     out.append("# cn = cy (s_L/L + 0.18 (pi/2 - g)), den = 1 - delta/2 (1 - CD_l/CD_t) sin^2 2g. Areas: freeboard")
@@ -129,7 +129,7 @@ def tanker():
     hx = [math.cos(math.radians(a)) for a in hd]
     hy = [math.sin(math.radians(a)) for a in hd]
     hn = [-math.sin(2 * math.radians(a)) for a in hd]
-    out.append("# Seed 001 eq. 13 (no KRISO QTF is available: a plausible one). Mean drift per unit amplitude^2")
+    out.append("# [DP-tanker] eq. 13 (no KRISO QTF is available: a plausible one). Mean drift per unit amplitude^2")
     out.append("# D_i(w, psi_r) = h_i(psi_r) d_i(w), psi_r = wave propagation direction relative to the bow")
     out.append("# (180 = head seas). d_i: short-wave asymptotes of a wall-sided hull (Faltinsen 1990 ch. 5:")
     out.append("# rho g B/3 head-on, rho g L/2 beam-on, 0.02 rho g L^2 yaw) times x^4/(1+x^4), x = w/w_c,")
@@ -215,7 +215,9 @@ def rov():
     out.append("")
     out.append("# 4 DOF surge/sway/heave/yaw. Masses: 100 kg dry, added mass 20/80/100 kg and 10 kg m2 so")
     out.append("# that m - X_udot etc. match the controller's mass_diag [120, 180, 25] and depth mass 200 kg.")
-    out.append("# Linear damping = [vessel] damp_lin. Quadratic damping from the thrust balance at the paper's")
+    out.append("# Linear damping: the low-speed part (the controller's [vessel] damp_lin is the slope at")
+    out.append("# the operating point, tools/derive_damping.py). Quadratic damping from the thrust balance")
+    out.append("# at [ROV-Walsh]'s")
     out.append(f"# top speeds: F = -X_u U - X_uu U^2 with F = the full-thrust force of the X layout, surge")
     out.append(f"# {fx:.1f} N at 1.2 m/s, sway {fy:.1f} N at 0.6 m/s; heave {fz:.0f} N - buoyancy at 0.5 m/s")
     out.append(f"# (assumed); yaw {fn:.1f} N m at 1.0 rad/s (assumed). net_buoyancy_N > 0 floats up.")
