@@ -65,7 +65,11 @@ hf_status_t hf_ekf_config_default(hf_ekf_config_t *cfg, const hf_vessel_t *vesse
         if (vessel->wave_std[j] != HF_R(0.0)) {
             cfg->wave_std[j] = vessel->wave_std[j];
         }
-        cfg->acc_noise[j] = HF_R(0.05) * a;
+        /* Unmodelled acceleration: 5 % of max_accel, or 10 % of the damping's acceleration at
+         * full speed if larger: what a linear damping misses of a strongly quadratic hull (the
+         * ROV: 0.66 m/s^2 in surge; the tanker keeps 5 % of max_accel). */
+        cfg->acc_noise[j] =
+            hf_max(HF_R(0.05) * a, HF_R(0.1) * vessel->damp_lin[j] * vessel->max_speed[j] / m);
         /* The bias of x and y is scaled by the surge mass (it is an earth-frame force). */
         const hf_real_t mb = j < 2U ? vessel->mass_diag[0] : m;
         /* The bias holds the environment's load and what the linear damping misses of the

@@ -145,10 +145,11 @@ typedef struct {
 /// wave_peak_period_s; zeta = wave_damping. Noise levels: meas_std 0.3 m, 0.3 m, 0.5 deg;
 /// wave_std 0.5 m, 0.5 m, 0.5 deg (0.05 m, 0.05 m, 0.2 deg with a depth loop); a non-zero
 /// vessel->meas_std[j] / wave_std[j] replaces that axis' default (a negative or non-finite
-/// one then fails hf_ekf_init with HF_E_ARG / HF_E_RANGE); acc_noise 0.05 max_accel (1e-3 where
-/// max_accel is 0); bias_rw 2e-3 max_accel m/sqrt(s) in force units (mass times); vel_std0 =
-/// max_speed (0.1 if 0); bias_std0 = 0.02 max_accel m; gate 25; 50 consecutive rejects. See
-/// docs/ekf.md. HF_E_ARG on NULL. Does not validate (hf_ekf_init does).
+/// one then fails hf_ekf_init with HF_E_ARG / HF_E_RANGE); acc_noise max(0.05 max_accel (1e-3
+/// where max_accel is 0), 0.1 damp_lin max_speed / mass); bias_std0 max(max_accel m_b,
+/// damp_lin max_speed) (m_b = the surge mass for x, y); bias_rw bias_std0 / sqrt(1000 m / d);
+/// vel_std0 = max_speed (0.1 if 0); gate 25; 50 consecutive rejects; auxiliary noise 0.05 m/s,
+/// 0.05 deg/s. See docs/ekf.md. HF_E_ARG on NULL. Does not validate (hf_ekf_init does).
 hf_status_t hf_ekf_config_default(hf_ekf_config_t *cfg, const hf_vessel_t *vessel, hf_real_t dt_s);
 
 /// Validate and copy the configuration; precompute the wave transition, noise and pattern.
