@@ -196,7 +196,8 @@ static hf_controller_output_t run_tanker_dp(hf_controller_t *ctl, const hf_vesse
 static void test_controller__tanker_windowed_integral_removes_offset_at_its_rate(void **state)
 {
     (void)state;
-    /* [DP-tanker] Table 2 gains, no disturbance feed-forward: a 400 kN push from ahead. PD alone
+    /* The shipped gains (Table 2 of [DP-tanker], yaw stiffer), no disturbance feed-forward: a
+     * 400 kN push from ahead. PD alone
      * would leave F / kp = 7.84 m; the windowed integral removes it with the time constant kp T_I /
      * K_I = 1e4 s (quasi-static: F_I' = (K_I/T_I) (F - F_I) / kp), so the mean offset over the
      * second hour is 7.84 (1e4/3600)(e^-0.36 - e^-0.72) = 4.59 m. */
@@ -212,7 +213,7 @@ static void test_controller__tanker_windowed_integral_removes_offset_at_its_rate
     const double tc = 5.1e4 * 100.0 / 5.1e2, e_pd = 4.0e5 / 5.1e4;
     const double expect = e_pd * tc / 3600.0 * (exp(-3600.0 / tc) - exp(-7200.0 / tc));
     const double fi_expect = 4.0e5 * (1.0 - exp(-7200.0 / tc));
-    printf("tanker DP, [DP-tanker] gains: BLS offset over the second hour mean %.2f m (first-order "
+    printf("tanker DP, shipped gains: BLS offset over the second hour mean %.2f m (first-order "
            "prediction %.2f m), max %.2f m; F_I surge %.4g N (prediction %.4g N); bias "
            "estimate %.4g N\n",
            mean_e, expect, max_e, (double)o.st.f_i[0], fi_expect, (double)o.st.est.bias[0]);
