@@ -277,6 +277,10 @@ static void apply_track(hf_ctlapp_t *a, const present_t *p)
         a->wp[n].y_m = y;
         a->wp[n].psi_rad = psi;
         a->wp[n].z_m = z;
+        /* the mission's speed on the leg (NaN / 0: the vessel's limits) */
+        a->wp[n].speed_m_s = hf_isfinite(t->speed_m_s[i]) && t->speed_m_s[i] > HF_R(0.0)
+                                 ? t->speed_m_s[i]
+                                 : HF_R(0.0);
         px = x;
         py = y;
     }

@@ -249,15 +249,10 @@ int hf_core_cmd_alloc(int argc, char **argv)
             return HF_CORE_EXIT_OK;
         } else if (strcmp(argv[i], "--json") == 0) {
             json = true;
-        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--vessel", &path)) != 0) {
-            if (r < 0) {
-                return HF_CORE_EXIT_USAGE;
-            }
-        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--tau", &tau_s)) != 0) {
-            if (r < 0) {
-                return HF_CORE_EXIT_USAGE;
-            }
-        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--method", &method_s)) != 0) {
+        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--vessel", &path)) != 0 ||
+                   (r = hf_core_opt_once(cmd, argc, argv, &i, "--tau", &tau_s)) != 0 ||
+                   (r = hf_core_opt_once(cmd, argc, argv, &i, "--method", &method_s)) != 0) {
+            /* a single-valued option: taken, or refused when repeated */
             if (r < 0) {
                 return HF_CORE_EXIT_USAGE;
             }

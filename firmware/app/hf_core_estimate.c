@@ -175,19 +175,11 @@ int hf_core_cmd_estimate(int argc, char **argv)
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             (void)fputs(k_help, stdout);
             return HF_CORE_EXIT_OK;
-        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--vessel", &path)) != 0) {
-            if (r < 0) {
-                return HF_CORE_EXIT_USAGE;
-            }
-        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--dt", &dt_s)) != 0) {
-            if (r < 0) {
-                return HF_CORE_EXIT_USAGE;
-            }
-        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--meas-std", &meas_s)) != 0) {
-            if (r < 0) {
-                return HF_CORE_EXIT_USAGE;
-            }
-        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--wave-std", &wave_s)) != 0) {
+        } else if ((r = hf_core_opt_once(cmd, argc, argv, &i, "--vessel", &path)) != 0 ||
+                   (r = hf_core_opt_once(cmd, argc, argv, &i, "--dt", &dt_s)) != 0 ||
+                   (r = hf_core_opt_once(cmd, argc, argv, &i, "--meas-std", &meas_s)) != 0 ||
+                   (r = hf_core_opt_once(cmd, argc, argv, &i, "--wave-std", &wave_s)) != 0) {
+            /* a single-valued option: taken, or refused when repeated */
             if (r < 0) {
                 return HF_CORE_EXIT_USAGE;
             }

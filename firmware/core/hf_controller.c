@@ -477,7 +477,7 @@ void hf_controller_step(hf_controller_t *self, const hf_controller_input_t *in,
     hf_guid_step(&self->guid, &gi, &st->ref);
 
     /* 3. PD + windowed I (eq. 14-16) at the control point, in the body frame. */
-    hf_pid_input_t pi;
+    hf_pid_input_t pi = {0}; /* every field is written below; zeroed for the static analysers */
     hf_pid_output_t po;
     hf_pid_cp_input_t ci;
     for (unsigned j = 0; j < HF_DOF; ++j) {

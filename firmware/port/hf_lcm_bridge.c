@@ -86,6 +86,14 @@ int hf_bridge_decode_meas(const void *buf, size_t len, hf_bridge_meas_t *out)
         out->z[1] = (hf_real_t)m.pos_ned_m[1];
         out->z[2] = (hf_real_t)m.heading_rad;
     }
+    out->heading_valid = (ok & hdg) != 0 && (m.fresh & hdg) != 0;
+    out->heading_rad = out->heading_valid ? (hf_real_t)m.heading_rad : (hf_real_t)0.0;
+    const int32_t vb = HOLDFAST_MEASUREMENT_T_VALID_VEL, rb = HOLDFAST_MEASUREMENT_T_VALID_YAW_RATE;
+    out->vel_valid = (ok & vb) != 0 && (m.fresh & vb) != 0;
+    out->vel_body_m_s[0] = out->vel_valid ? (hf_real_t)m.vel_body_m_s[0] : (hf_real_t)0.0;
+    out->vel_body_m_s[1] = out->vel_valid ? (hf_real_t)m.vel_body_m_s[1] : (hf_real_t)0.0;
+    out->yaw_rate_valid = (ok & rb) != 0 && (m.fresh & rb) != 0;
+    out->yaw_rate_rad_s = out->yaw_rate_valid ? (hf_real_t)m.yaw_rate_rad_s : (hf_real_t)0.0;
     /* the depth filter is an alpha-beta tracker: a repeated sample would read as zero rate */
     out->depth_valid = (ok & HOLDFAST_MEASUREMENT_T_VALID_DEPTH) != 0 &&
                        (m.fresh & HOLDFAST_MEASUREMENT_T_VALID_DEPTH) != 0;
@@ -151,6 +159,13 @@ void hf_bridge_make_input(const hf_bridge_meas_t *meas, const hf_bridge_fb_t *fb
             in->z[j] = meas->z_valid ? meas->z[j] : (hf_real_t)0.0;
         }
         in->depth_m = meas->depth_valid ? meas->depth_m : (hf_real_t)0.0;
+        in->heading_valid = meas->heading_valid && !meas->z_valid;
+        in->heading_rad = in->heading_valid ? meas->heading_rad : (hf_real_t)0.0;
+        in->vel_valid = meas->vel_valid;
+        in->vel_body_m_s[0] = in->vel_valid ? meas->vel_body_m_s[0] : (hf_real_t)0.0;
+        in->vel_body_m_s[1] = in->vel_valid ? meas->vel_body_m_s[1] : (hf_real_t)0.0;
+        in->yaw_rate_valid = meas->yaw_rate_valid;
+        in->yaw_rate_rad_s = in->yaw_rate_valid ? meas->yaw_rate_rad_s : (hf_real_t)0.0;
     }
     in->ready = fb != NULL ? (fb->ready & all) : all;
     in->angles_valid = fb != NULL && fb->angles_valid;

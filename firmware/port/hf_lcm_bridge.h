@@ -72,6 +72,15 @@ typedef struct {
     bool z_valid;
     hf_real_t depth_m; ///< meaningful when depth_valid
     bool depth_valid;  ///< VALID_DEPTH set, the value finite and a new sample (`fresh`)
+    /// A new compass sample (VALID_HEADING, finite, fresh), also between position fixes.
+    hf_real_t heading_rad;
+    bool heading_valid;
+    /// A new body velocity over ground (VALID_VEL, finite, fresh), surge and sway, m/s.
+    hf_real_t vel_body_m_s[2];
+    bool vel_valid;
+    /// A new yaw rate (VALID_YAW_RATE, finite, fresh), rad/s.
+    hf_real_t yaw_rate_rad_s;
+    bool yaw_rate_valid;
     /// VALID_* bits of channels flagged valid whose value was NaN/inf: those channels are
     /// dropped (not fused); the caller counts the measurement as bad. 0 = clean.
     int32_t dropped;
