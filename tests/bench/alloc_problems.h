@@ -1,5 +1,5 @@
 /// @file alloc_problems.h
-/// The issue-2 allocation problems, shared by bench_baselines.c and bench_alloc.c so that the
+/// The allocation benchmark problems, shared by bench_baselines.c and bench_alloc.c so that the
 /// allocators and their baselines are timed on identical data. Header-only (static functions),
 /// compiled into each bench program with that program's hf_real_t.
 ///

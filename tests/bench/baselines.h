@@ -1,5 +1,5 @@
 /// @file baselines.h
-/// Reference implementations the allocation benchmarks are compared against (issue 2):
+/// Reference implementations the allocation benchmarks are compared against:
 ///  - a hand-written dense 4x3 matrix-vector product f = P tau (double, float, Q31), the
 ///    floor any allocator of a 4-thruster, 3-DOF layout is measured against;
 ///  - a weighted pseudo-inverse solved from scratch on every call with GSL's SVD

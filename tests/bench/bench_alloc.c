@@ -1,5 +1,5 @@
 /// @file bench_alloc.c
-/// Issue-2 allocation benchmarks: the Walsh allocator on the ROV X layout and the minimum-power
+/// Allocation benchmarks: the Walsh allocator on the ROV X layout and the minimum-power
 /// allocator on the shuttle tanker, on the problems of alloc_problems.h, compared against the
 /// baselines of bench_baselines.c (same data, same run of tools/bench).
 ///
@@ -11,7 +11,7 @@
 ///  walsh4.<type>.step.<healthy|failed>          the full step (checks, limits, achieved tau):
 ///      informative ratio against the same dense product.
 ///  minpower.<f64|f32>.<free|rudder|saturated>   hf_minpower_step with all thrusters ready.
-///      Targets (issue 2, as interpreted in docs/minpower.md): the GSL SVD weighted
+///      Targets (as interpreted in docs/minpower.md): the GSL SVD weighted
 ///      pseudo-inverse solves the same problem only when no constraint is active, so
 ///      ">= 20x faster than GSL" applies to .free (instructions and ns); ">= 100x faster than
 ///      SLSQP at equal cost" applies to the constrained classes .rudder and .saturated, the

@@ -1,5 +1,5 @@
 /// @file bench_baselines.c
-/// Issue-2 baselines (baselines.h) on the problems of alloc_problems.h:
+/// Allocation baselines (baselines.h) on the problems of alloc_problems.h:
 ///  - dense43.<type>.<healthy|failed>: f = P tau with the ROV's precomputed 4x3 pseudo-inverse
 ///    (double and float in their own variants, Q31 in the double variant);
 ///  - gsl.wpinv.tanker.<class>: GSL SVD weighted pseudo-inverse from scratch on every call;

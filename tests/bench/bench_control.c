@@ -1,5 +1,5 @@
 /// @file bench_control.c
-/// Issue-3 benchmarks: the controller tick and its parts.
+/// Control benchmarks: the controller tick and its parts.
 ///
 ///  control.<f64|f32>.tick.tanker   hf_controller_step, [DP-tanker] tanker (6 thrusters, minimum-
 ///      power allocation, EKF, windowed PID), DP 1 m / 0.5 m / 0.2 deg off the set point,

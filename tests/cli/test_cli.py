@@ -40,7 +40,7 @@ def check(cond, msg):
 
 
 def ref_T(doc):
-    """T (3 x m), labels, thruster index per column, from the TOML file (seed layout rules)."""
+    """T (3 x m), labels, thruster index per column, from the TOML file ([ROV-Walsh] and [DP-tanker] layout rules)."""
     cols, labels, thr = [], [], []
     for i, t in enumerate(doc["thruster"]):
         x, y, _ = t["position_m"]
@@ -277,7 +277,7 @@ def case_alloc_minpower_tanker():
     fwd = np.array([doc["thruster"][i]["max_thrust_fwd_N"] for i in thr])
     Winv = np.diag(fwd**2)
     rtol = 1e-4 if FLOAT else 1e-8
-    # Small demand, no constraint active: seed eq. 23 closed form.
+    # Small demand, no constraint active: the [DP-tanker] eq. 23 closed form.
     tau = np.array([1e5, 2e5, 1e7])
     d = alloc_json("shuttle_tanker", tau)
     check(d["method"] == "minpower" and d["status"] == "ok", f"{d['method']} {d['status']}")

@@ -5,7 +5,7 @@ Generates measured poses from a known LF + WF model with numpy (seeded), indepen
 code: LF hull M nu' = -D nu + R^T b + tau with a constant earth-frame push and a slow known
 thrust, WF motion per axis from x'' + 2 zeta w0 x' + w0^2 x = white noise (stationary std
 given), plus white measurement noise. Runs hf-core estimate on it and prints the LF estimate's
-RMS error against the raw measurement's RMS deviation from the true LF pose (issue 3 asks for
+RMS error against the raw measurement's RMS deviation from the true LF pose (the requirement asks for
 <= 30 %) and the final bias estimate. Exit 1 if a ratio exceeds 0.3.
 
     gen_ekf.py --hf-core build/host/firmware/app/hf-core --vessel config/vessels/shuttle_tanker.toml

@@ -404,7 +404,7 @@ def main():
     with open(os.path.join(HERE, "minpower_ref.h"), "w") as fh:
         fh.write("".join(out))
     print("tanker inside-limit KKT cases: %d/%d (small: %d/%d)" % (tk_in.sum(), N_KKT, sm_in.sum(), N_KKT))
-    print("rudder cases: %d (tries %d); cost seed/opt mean %.4f, free/opt mean %.6f, max %.6f" % (
+    print("rudder cases: %d (tries %d); cost paper/opt mean %.4f, free/opt mean %.6f, max %.6f" % (
         N_RUD, tries, np.mean(np.array(rud_seed_c) / rud_opt_c), np.mean(np.array(rud_free_c) / rud_opt_c),
         np.max(np.array(rud_free_c) / rud_opt_c)))
     print("feasibility: smax>=1.02: %d, <=0.98: %d, between: %d" % (
