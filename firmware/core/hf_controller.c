@@ -152,6 +152,9 @@ hf_status_t hf_controller_init(hf_controller_t *self, const hf_vessel_t *vessel,
         self->cfg.alloc.method = vessel->alloc_method; /* the vessel decides (see the header) */
         st = hf_alloc_init(&self->alloc, vessel, &self->cfg.alloc);
     }
+    if (st == HF_OK) {
+        st = hf_thrlim_init(&self->lim, vessel, cfg->dt_s);
+    }
     if (st != HF_OK) {
         return st;
     }
@@ -181,6 +184,7 @@ void hf_controller_reset(hf_controller_t *self)
     hf_pid_reset(&self->pid);
     hf_pid_reset(&self->depth_pid);
     hf_alloc_reset(&self->alloc);
+    hf_thrlim_reset(&self->lim);
     const hf_real_t zero[HF_DOF] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
     hf_guid_reset(&self->guid, zero, HF_R(0.0));
     self->have_ref = false;
@@ -308,14 +312,6 @@ static void allocate(hf_controller_t *self, const hf_real_t tau[HF_DOF], hf_thr_
         st->tau_achieved[j] = ao->tau_achieved[j];
     }
     st->alloc_flags = ao->flags;
-    bool short_any = false;
-    for (unsigned j = 0; j < HF_DOF; ++j) {
-        st->sat_dir[j] = shortfall_dir(tau[j], st->tau_achieved[j], self->cfg.tau_max[j]);
-        short_any = short_any || st->sat_dir[j] != 0;
-    }
-    if (short_any) {
-        self->count.alloc_saturated++;
-    }
     if ((ao->flags & HF_ALLOC_FLAG_INFEASIBLE) != 0U) {
         self->count.alloc_infeasible++;
     }
@@ -324,6 +320,38 @@ static void allocate(hf_controller_t *self, const hf_real_t tau[HF_DOF], hf_thr_
     }
     if ((ao->flags & HF_ALLOC_FLAG_BAD_INPUT) != 0U) {
         self->count.alloc_bad_input++;
+    }
+}
+
+/// Rate limits on every command (hf_thrlim_step), then tau_achieved, f and the heave achieved
+/// of the limited commands (only when a limit held one back: otherwise they are already the
+/// commands'), and the shortfall test for the PID on them (sat_dir).
+static void rate_limit(hf_controller_t *self, const hf_real_t tau[HF_DOF], hf_thr_mask_t ready,
+                       hf_controller_output_t *out)
+{
+    hf_controller_status_t *st = &out->st;
+    hf_thrlim_step(&self->lim, ready, &out->thr);
+    if ((out->thr.flags & HF_TM_FLAG_RATE_LIM) != 0U) {
+        self->count.thr_rate_limited++;
+        hf_thrmap_generalised(&self->alloc.map, &out->thr, out->f, st->tau_achieved);
+        if (self->depth_on && self->depth_init) {
+            hf_real_t achieved = HF_R(0.0);
+            hf_real_t cap = HF_R(0.0);
+            for (uint32_t v = 0; v < self->n_vert; ++v) {
+                achieved += out->thr.cmd[self->vert_idx[v]].thrust_N;
+                cap += self->vert_fwd[v];
+            }
+            st->heave_achieved_N = achieved;
+            self->depth_sat_prev = shortfall_dir(st->heave_demand_N, achieved, cap);
+        }
+    }
+    bool short_any = false;
+    for (unsigned j = 0; j < HF_DOF; ++j) {
+        st->sat_dir[j] = shortfall_dir(tau[j], st->tau_achieved[j], self->cfg.tau_max[j]);
+        short_any = short_any || st->sat_dir[j] != 0;
+    }
+    if (short_any) {
+        self->count.alloc_saturated++;
     }
 }
 
@@ -453,9 +481,13 @@ void hf_controller_step(hf_controller_t *self, const hf_controller_input_t *in,
     }
     st->walsh = self->alloc.method == HF_ALLOC_WALSH;
     if (!st->est.initialised) {
+        /* Zero demand, still through the rate limits (a drive running down from a previous
+         * command ramps; before the first estimate every command is zero anyway). */
         zero_commands(self, out);
-        for (unsigned j = 0; j < HF_DOF; ++j) {
-            self->tau_prev[j] = HF_R(0.0);
+        hf_thrlim_step(&self->lim, ready, &out->thr);
+        hf_thrmap_generalised(&self->alloc.map, &out->thr, out->f, self->tau_prev);
+        for (uint32_t i = 0; i < self->n_thr; ++i) {
+            self->angle_cmd[i] = out->thr.cmd[i].angle_rad;
         }
         st->count = self->count;
         return;
@@ -519,9 +551,6 @@ void hf_controller_step(hf_controller_t *self, const hf_controller_input_t *in,
     /* 4. Allocation over the ready thrusters, 5. mapping (both in hf_alloc_step; a thruster
      * not ready has zero thrust and speed). Every command of out is written here. */
     allocate(self, tau, ready, in->angles_valid ? in->angle_rad : self->angle_cmd, out);
-    for (uint32_t i = 0; i < self->n_thr; ++i) {
-        self->angle_cmd[i] = out->thr.cmd[i].angle_rad;
-    }
     if ((out->thr.flags & HF_TM_FLAG_CLAMPED) != 0U) {
         self->count.thr_clamped++;
     }
@@ -529,6 +558,12 @@ void hf_controller_step(hf_controller_t *self, const hf_controller_input_t *in,
     /* 6. Depth. */
     if (self->depth_on) {
         depth_control(self, ready, out);
+    }
+
+    /* 7. Rate limits; what is achieved is what the limited commands give. */
+    rate_limit(self, tau, ready, out);
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        self->angle_cmd[i] = out->thr.cmd[i].angle_rad;
     }
 
     for (unsigned j = 0; j < HF_DOF; ++j) {

@@ -18,6 +18,10 @@
 ///   6. Depth (vessels with depth.enabled and vertical thrusters): an alpha-beta filter on the
 ///      measured depth, a classic PID (rate gain ki_N_m_s) to the guidance's depth reference,
 ///      heave force shared equally by the ready vertical thrusters within their limits.
+///   7. Rate limits (hf_thrlim_t in hf_thrmap.h): every thruster's shaft speed and angle move
+///      at most their rate times dt_s from the previous command (a thruster not ready drops to
+///      zero at once); tau_achieved, the heave achieved and sat_dir are those of the limited
+///      commands, so the EKF predicts and the integral stops with what is really commanded.
 /// Until the EKF has a first valid measurement every command is zero (status.ready false).
 /// Deterministic: the output is a function of the state and the inputs only (no clock, no
 /// globals), so the same sequence of inputs gives the same outputs bit for bit.
@@ -106,19 +110,24 @@ typedef struct {
     uint32_t thr_clamped;         ///< ticks in which the mapping clamped a command
     uint32_t depth_missing;       ///< depth-loop ticks without a valid depth
     uint32_t ready_changes;       ///< ticks in which the readiness mask changed
+    uint32_t thr_rate_limited;    ///< ticks in which a rate limit held a command back
 } hf_controller_counters_t;
 
 /// Status of one tick.
 typedef struct {
-    bool ready;                     ///< false until the EKF is initialised (commands zero)
-    hf_ekf_output_t est;            ///< estimator output (LF pose, velocity, bias, ...)
-    hf_guid_output_t ref;           ///< guidance reference of the controlled point
-    hf_real_t eta_cp[HF_DOF];       ///< estimated pose of the controlled point, earth frame
-    hf_real_t e_body[HF_DOF];       ///< control-point error in the body frame (eq. 14)
-    hf_real_t tau_demand[HF_DOF];   ///< PID (+ feed-forward) demand, body frame, N, N, N m
-    hf_real_t tau_achieved[HF_DOF]; ///< what the allocation gives within the limits
+    bool ready;                   ///< false until the EKF is initialised (commands zero)
+    hf_ekf_output_t est;          ///< estimator output (LF pose, velocity, bias, ...)
+    hf_guid_output_t ref;         ///< guidance reference of the controlled point
+    hf_real_t eta_cp[HF_DOF];     ///< estimated pose of the controlled point, earth frame
+    hf_real_t e_body[HF_DOF];     ///< control-point error in the body frame (eq. 14)
+    hf_real_t tau_demand[HF_DOF]; ///< PID (+ feed-forward) demand, body frame, N, N, N m
+    /// tau of the commands actually sent: the allocation's within the ratings, recomputed
+    /// through T from the rate-limited commands when a rate limit held one back (the EKF
+    /// predicts with it next tick)
+    hf_real_t tau_achieved[HF_DOF];
     /// per axis: +1 / -1 when the achieved tau is short of the demand in that direction by more
-    /// than 1e-3 of tau_max, else 0 (feeds the PID's conditional integration next tick)
+    /// than 1e-3 of tau_max, else 0 (feeds the PID's conditional integration next tick; an axis
+    /// short because of a rate limit counts as short)
     int8_t sat_dir[HF_DOF];
     hf_real_t f_i[HF_DOF]; ///< integral term F_I (eq. 16), N, N, N m
     bool window_edge;      ///< F_I changed this tick
@@ -156,6 +165,7 @@ typedef struct {
     hf_pid_t depth_pid;
     hf_alloc_t alloc;            ///< allocation and thruster mapping (alloc.method: which one)
     hf_alloc_output_t alloc_out; ///< its output workspace
+    hf_thrlim_t lim;             ///< command rate limiter (speed and angle rates, hf_thrmap.h)
     /* vessel data used per tick */
     hf_real_t cp[2];
     hf_real_t mass[HF_DOF], damp[HF_DOF];

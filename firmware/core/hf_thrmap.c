@@ -270,3 +270,155 @@ void hf_thrmap_step(hf_thrmap_t *self, const hf_real_t f[HF_MAX_GEN],
         out->cmd[i].flags = HF_TM_FLAG_OFF;
     }
 }
+
+static bool thr_rotates(const hf_thruster_cfg_t *th)
+{
+    return th->type == HF_THR_AZIMUTH || th->type == HF_THR_MAIN_RUDDER;
+}
+
+hf_status_t hf_thrlim_init(hf_thrlim_t *self, const hf_vessel_t *vessel, hf_real_t dt_s)
+{
+    if (self == NULL || vessel == NULL || vessel->n_thrusters > HF_MAX_THRUSTERS ||
+        !hf_isfinite(dt_s) || !(dt_s > HF_R(0.0))) {
+        return HF_E_ARG;
+    }
+    self->n_thr = 0;
+    for (uint32_t i = 0; i < vessel->n_thrusters; ++i) {
+        const hf_thruster_cfg_t *th = &vessel->thr[i];
+        if (!cfg_ok(th) || !hf_isfinite(th->speed_rate_rps_s) ||
+            !(th->speed_rate_rps_s > HF_R(0.0))) {
+            return HF_E_RANGE;
+        }
+        if (thr_rotates(th) &&
+            (!hf_isfinite(th->angle_rate_rad_s) || !(th->angle_rate_rad_s > HF_R(0.0)))) {
+            return HF_E_RANGE;
+        }
+        self->thr[i] = *th;
+        self->dn_max_rps[i] = th->speed_rate_rps_s * dt_s;
+        self->da_max_rad[i] = thr_rotates(th) ? th->angle_rate_rad_s * dt_s : HF_R(0.0);
+    }
+    self->n_thr = vessel->n_thrusters;
+    hf_thrlim_reset(self);
+    return HF_OK;
+}
+
+void hf_thrlim_reset(hf_thrlim_t *self)
+{
+    if (self == NULL) {
+        return;
+    }
+    for (uint32_t i = 0; i < HF_MAX_THRUSTERS; ++i) {
+        self->prev_speed_rps[i] = HF_R(0.0);
+        self->prev_angle_rad[i] = HF_R(0.0);
+        if (i < self->n_thr && thr_rotates(&self->thr[i])) {
+            self->prev_angle_rad[i] =
+                hf_clamp(HF_R(0.0), self->thr[i].angle_min_rad, self->thr[i].angle_max_rad);
+        }
+    }
+    self->limited = 0;
+}
+
+void hf_thrlim_step(hf_thrlim_t *self, hf_thr_mask_t ready, hf_thrmap_output_t *out)
+{
+    if (self == NULL || out == NULL || out->n != self->n_thr) {
+        return;
+    }
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        const hf_thruster_cfg_t *cfg = &self->thr[i];
+        hf_thr_cmd_t *cmd = &out->cmd[i];
+        const bool rot = thr_rotates(cfg);
+        const hf_real_t a_prev = self->prev_angle_rad[i];
+        if (((ready >> i) & 1U) == 0U) {
+            /* Failed or withdrawn: zero at once, the angle where it was commanded. */
+            cmd->thrust_N = HF_R(0.0);
+            cmd->speed_rps = HF_R(0.0);
+            cmd->angle_rad = rot ? a_prev : HF_R(0.0);
+            self->prev_speed_rps[i] = HF_R(0.0);
+            continue;
+        }
+        bool lim = false;
+        /* Angle: at most da_max from the previous command. */
+        hf_real_t angle = HF_R(0.0);
+        if (rot) {
+            const hf_real_t want = hf_isfinite(cmd->angle_rad) ? cmd->angle_rad : a_prev;
+            const bool full = cfg->type == HF_THR_AZIMUTH &&
+                              cfg->angle_max_rad - cfg->angle_min_rad >= TM_FULL_ROTATION;
+            /* A full-rotation azimuth goes the shorter way round; a sector or a rudder moves
+             * straight within its range (both ends are inside it, so every point between is). */
+            const hf_real_t d = full ? hf_wrap_pi(want - a_prev) : want - a_prev;
+            const hf_real_t da = self->da_max_rad[i];
+            if (d > da || d < -da) {
+                const hf_real_t step = d > HF_R(0.0) ? da : -da;
+                angle = full ? hf_wrap_pi(a_prev + step)
+                             : hf_clamp(a_prev + step, cfg->angle_min_rad, cfg->angle_max_rad);
+                lim = true;
+            } else {
+                angle = want;
+            }
+        }
+        /* Shaft speed: at most dn_max from the previous command; the thrust follows it. */
+        const hf_real_t n_prev = self->prev_speed_rps[i];
+        const hf_real_t n_want = hf_isfinite(cmd->speed_rps) ? cmd->speed_rps : n_prev;
+        const hf_real_t dn = n_want - n_prev;
+        const hf_real_t dn_max = self->dn_max_rps[i];
+        hf_real_t n = n_want;
+        hf_real_t thrust = hf_isfinite(cmd->thrust_N) ? cmd->thrust_N : HF_R(0.0);
+        if (dn > dn_max || dn < -dn_max || !hf_isfinite(cmd->speed_rps)) {
+            n = dn > dn_max ? n_prev + dn_max : (dn < -dn_max ? n_prev - dn_max : n_prev);
+            thrust = hf_clamp(hf_thrmap_thrust_N(n, cfg->k_thrust_N_s2), -cfg->max_rev_N,
+                              cfg->max_fwd_N);
+            lim = lim || dn > dn_max || dn < -dn_max;
+        }
+        cmd->speed_rps = n;
+        cmd->thrust_N = thrust;
+        cmd->angle_rad = angle;
+        if (lim) {
+            cmd->flags |= HF_TM_FLAG_RATE_LIM;
+            out->flags |= HF_TM_FLAG_RATE_LIM;
+            self->limited++;
+        }
+        self->prev_speed_rps[i] = n;
+        if (rot) {
+            self->prev_angle_rad[i] = angle;
+        }
+    }
+}
+
+void hf_thrmap_generalised(const hf_thrmap_t *map, const hf_thrmap_output_t *out,
+                           hf_real_t f[HF_MAX_GEN], hf_real_t tau[HF_DOF])
+{
+    if (map == NULL || out == NULL) {
+        return;
+    }
+    hf_real_t g[HF_MAX_GEN];
+    for (uint32_t c = 0; c < HF_MAX_GEN; ++c) {
+        g[c] = HF_R(0.0);
+    }
+    const uint32_t n = out->n < map->n_thr ? out->n : map->n_thr;
+    for (uint32_t i = 0; i < n; ++i) {
+        const uint32_t nc = map->T.thr_ncol[i];
+        const uint32_t j = map->T.thr_col[i];
+        const hf_thr_cmd_t *cmd = &out->cmd[i];
+        if (nc == 2U) {
+            const hf_real_t a = map->thr[i].direction_rad + cmd->angle_rad;
+            g[j] = cmd->thrust_N * hf_cos(a);
+            g[j + 1U] = cmd->thrust_N * hf_sin(a);
+        } else if (nc == 1U) {
+            g[j] = cmd->thrust_N;
+        }
+    }
+    if (f != NULL) {
+        for (uint32_t c = 0; c < HF_MAX_GEN; ++c) {
+            f[c] = g[c];
+        }
+    }
+    if (tau != NULL) {
+        for (unsigned r = 0; r < HF_DOF; ++r) {
+            hf_real_t s = HF_R(0.0);
+            for (uint32_t c = 0; c < map->T.m; ++c) {
+                s += map->T.t[r][c] * g[c];
+            }
+            tau[r] = s;
+        }
+    }
+}

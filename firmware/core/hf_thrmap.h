@@ -15,6 +15,16 @@
 ///  - Tunnel / fixed: thrust = f along the fixed axis, angle = 0.
 /// Every command is finite and within the thruster's limits; clamping is flagged and counted.
 /// Angles are in the thruster's command frame: body-frame thrust angle = direction_rad + angle.
+///
+/// Rate limiting (hf_thrlim_t, applied by the controller after the mapping and the depth loop):
+/// as a DP / ROV drive interface does, each thruster's commanded shaft speed moves at most
+/// speed_rate_rps_s * dt per tick from its previous command, its azimuth / rudder angle at most
+/// angle_rate_rad_s * dt (a full-rotation azimuth along the shorter way round, a sector azimuth
+/// or a rudder straight across its range, so the angle never leaves its limits). The thrust of
+/// a limited command is that of the limited speed, k n |n|, so thrust_N and speed_rps agree.
+/// A thruster that is not ready is commanded zero at once (it has failed or been withdrawn; its
+/// drive is not followed) and its next command ramps from zero speed; the others ramp.
+/// hf_thrmap_generalised gives the generalised thrusts and tau of the commands actually sent.
 #ifndef HF_THRMAP_H
 #define HF_THRMAP_H
 
@@ -33,6 +43,7 @@ extern "C" {
 #define HF_TM_FLAG_BAD_INPUT (1U << 3) ///< non-finite force or angle in: zero thrust commanded
 #define HF_TM_FLAG_ASTERN    (1U << 4) ///< main propeller astern, rudder amidships
 #define HF_TM_FLAG_OFF       (1U << 5) ///< thruster has no column (vertical): zero command
+#define HF_TM_FLAG_RATE_LIM  (1U << 6) ///< speed or angle held back by its rate limit
 
 /// One thruster's command.
 typedef struct {
@@ -93,6 +104,41 @@ hf_real_t hf_thrmap_speed_rps(hf_real_t thrust_N, hf_real_t k_thrust_N_s2);
 
 /// Thrust for a shaft speed: k n |n|, N (inverse of hf_thrmap_speed_rps). Non-finite gives 0.
 hf_real_t hf_thrmap_thrust_N(hf_real_t speed_rps, hf_real_t k_thrust_N_s2);
+
+/// Command rate limiter state (caller-owned): the previous command of every thruster.
+typedef struct {
+    uint32_t n_thr;
+    hf_thruster_cfg_t thr[HF_MAX_THRUSTERS];    ///< copy of the thruster configuration
+    hf_real_t dn_max_rps[HF_MAX_THRUSTERS];     ///< speed_rate_rps_s * dt, rev/s per tick
+    hf_real_t da_max_rad[HF_MAX_THRUSTERS];     ///< angle_rate_rad_s * dt, rad per tick
+    hf_real_t prev_speed_rps[HF_MAX_THRUSTERS]; ///< previous commanded shaft speed, rev/s
+    hf_real_t prev_angle_rad[HF_MAX_THRUSTERS]; ///< previous commanded angle, rad
+    uint32_t limited; ///< thruster-ticks held back by a rate limit (cleared by reset)
+} hf_thrlim_t;
+
+/// Initialise from the vessel and the tick period dt_s. HF_E_ARG on NULL, more than
+/// HF_MAX_THRUSTERS thrusters or dt_s not finite and > 0; HF_E_RANGE when a thruster has
+/// speed_rate_rps_s not finite and > 0, or (azimuth, rudder) angle_rate_rad_s not finite and
+/// > 0, or a configuration hf_thrmap_init refuses. Then reset.
+hf_status_t hf_thrlim_init(hf_thrlim_t *self, const hf_vessel_t *vessel, hf_real_t dt_s);
+
+/// Previous commands to zero speed at angle 0 (clamped into each thruster's angle range);
+/// the counter cleared.
+void hf_thrlim_reset(hf_thrlim_t *self);
+
+/// Limit the commands of out in place (out->n must equal the configured thruster count, else
+/// nothing is done) and remember them. ready: thruster mask; a thruster not ready gets zero
+/// thrust and speed at once, its angle held at the previous command. A non-finite target speed
+/// or angle is treated as the previous one. A limited command gets HF_TM_FLAG_RATE_LIM (also
+/// in out->flags). Deterministic; cost O(n_thrusters), no transcendental function.
+void hf_thrlim_step(hf_thrlim_t *self, hf_thr_mask_t ready, hf_thrmap_output_t *out);
+
+/// Generalised thrusts (T column order) and tau = T f (body frame, N, N, N m) of the commands
+/// in out, through the mapping's configuration matrix: an azimuth or rudder column pair is
+/// thrust_N (cos, sin)(direction_rad + angle_rad), a single column thrust_N. f or tau may be
+/// NULL. Cost O(n_thrusters) plus one sin/cos per rotating thruster.
+void hf_thrmap_generalised(const hf_thrmap_t *map, const hf_thrmap_output_t *out,
+                           hf_real_t f[HF_MAX_GEN], hf_real_t tau[HF_DOF]);
 
 #ifdef __cplusplus
 }

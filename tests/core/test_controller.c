@@ -399,18 +399,38 @@ static void test_controller__failed_thrusters_excluded_in_the_same_tick(void **s
     /* Columns: No.1 tunnel 0, No.2 tunnel 1, No.3 azimuth (fx, fy) 2 and 3. */
     assert_true(o.f[0] == HF_R(0.0) && o.f[2] == HF_R(0.0) && o.f[3] == HF_R(0.0));
     assert_true(o.f[1] != HF_R(0.0));
-    /* The others still give the demand (it is well within their capacity). */
+    /* The status reports what the (rate-limited) commands give. */
     double tau[3], heave;
     cmd_force(&v, &o.thr, tau, &heave);
     for (int j = 0; j < 3; ++j) {
         const double scale = j < 2 ? 1e5 : 1e7;
-        assert_true(fabs(tau[j] - (double)o.st.tau_demand[j]) < 1e-3 * scale);
+        assert_true(fabs(tau[j] - (double)o.st.tau_achieved[j]) < 1e-6 * scale);
     }
     assert_int_equal(o.st.count.ready_changes, 1);
+    /* The others move at most at their rates and give the demand within a few seconds (it is
+     * well within their capacity). */
+    hf_thrmap_output_t prev = o.thr;
+    int met_at = -1;
     for (int k = 0; k < 3000; ++k) {
         o = loop_tick(&L);
         assert_true(o.thr.cmd[0].thrust_N == HF_R(0.0) && o.thr.cmd[2].thrust_N == HF_R(0.0));
+        for (uint32_t i = 0; i < v.n_thrusters; ++i) {
+            const double dn = fabs((double)(o.thr.cmd[i].speed_rps - prev.cmd[i].speed_rps));
+            assert_true(dn <= (double)v.thr[i].speed_rate_rps_s * 0.1 * (1.0 + 1e-6));
+        }
+        prev = o.thr;
+        cmd_force(&v, &o.thr, tau, &heave);
+        bool met = true;
+        for (int j = 0; j < 3; ++j) {
+            const double scale = j < 2 ? 1e5 : 1e7;
+            met = met && fabs(tau[j] - (double)o.st.tau_demand[j]) < 1e-3 * scale;
+        }
+        if (met && met_at < 0) {
+            met_at = k + 1;
+        }
     }
+    assert_true(met_at >= 0 && met_at < 200);
+    printf("worst single failure: demand met again %d ticks after the loss\n", met_at);
     /* On station as before (the paper: the worst single failure changes little). */
     printf("worst single failure: BLS distance at the failure %.2f m, 300 s later %.2f m\n", e_fail,
            bls_error(&L, spd));
@@ -439,10 +459,18 @@ static void test_controller__saturation_holds_the_integral(void **state)
                 0.0,
                 0x3F};
     hf_controller_output_t o;
+    long ramp_short = 0;
     for (long k = 0; k < 30000; ++k) {
         o = loop_tick(&L);
-        assert_int_equal(o.st.sat_dir[0], 0);
+        /* Short only while a rate limit holds the shaft speeds back: the ramp from rest and
+         * the tick after each step of the windowed F_I (every 100 s); never from capacity. */
+        if (o.st.sat_dir[0] != 0) {
+            assert_true((o.thr.flags & HF_TM_FLAG_RATE_LIM) != 0U);
+            ramp_short++;
+        }
     }
+    printf("1 MN push: surge short (rate-limited, never over capacity) in %ld of 30000 ticks\n",
+           ramp_short);
     const double fi_before = (double)o.st.f_i[0];
     const uint32_t held_before = ctl.pid.n_sat_held;
     L.p.f_env[0] = 3.0e6;
