@@ -431,7 +431,8 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
     copy_f(self->best_f, self->pass_f, self->T.m);
     if (!ok) {
         /* Infeasible: the axes yield in reverse priority order. Find the first axis (from the
-         * lowest priority) whose removal makes the rest feasible, then bisect on its scale.
+         * lowest priority) whose removal makes the rest feasible, then bisect on its scale;
+         * then give the lower-priority axes yielded entirely what is still producible.
          * Under-actuated: the projected demand is scaled as a whole (it must stay in range). */
         hf_real_t t[HF_DOF] = {target[0], target[1], target[2]};
         hf_real_t cap[HF_DOF];
@@ -452,6 +453,7 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
             }
         }
         bool done = false;
+        const hf_real_t t0[HF_DOF] = {t[0], t[1], t[2]}; /* the clamped demand */
         const uint32_t n_axes = self->rank < HF_DOF ? 1U : HF_DOF;
         for (uint32_t kr = 0; kr < n_axes && !done && !self->budget_hit; ++kr) {
             const uint32_t a = self->cfg.priority[n_axes - 1U - kr]; /* lowest first */
@@ -491,6 +493,45 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
                 }
             }
             done = true;
+            if (n_axes == HF_DOF) {
+                t[a] = lo * t[a];
+                /* Give-back (lexicographic priority): each axis yielded entirely above gets the
+                 * largest share of its demand still producible with the higher-priority axes
+                 * fixed, higher priority first. First its whole (clamped) demand in one pass;
+                 * if that fails, HF_MP_GIVEBACK_BISECT bisection steps on its scale. */
+                for (uint32_t kb = kr; kb-- > 0U && !self->budget_hit;) {
+                    const uint32_t y = self->cfg.priority[n_axes - 1U - kb];
+                    if (t0[y] == HF_R(0.0)) {
+                        continue;
+                    }
+                    hf_real_t tm[HF_DOF] = {t[0], t[1], t[2]};
+                    tm[y] = t0[y];
+                    pflags = 0;
+                    out->passes++;
+                    if (hf_mp_run_pass(self, tm, &pflags, &out->iterations)) {
+                        copy_f(self->best_f, self->pass_f, self->T.m);
+                        best_flags = pflags;
+                        t[y] = t0[y];
+                        continue;
+                    }
+                    hf_real_t lo2 = HF_R(0.0);
+                    hf_real_t hi2 = HF_R(1.0);
+                    for (uint32_t b = 0; b < HF_MP_GIVEBACK_BISECT && !self->budget_hit; ++b) {
+                        const hf_real_t mid = HF_R(0.5) * (lo2 + hi2);
+                        tm[y] = mid * t0[y];
+                        pflags = 0;
+                        out->passes++;
+                        if (hf_mp_run_pass(self, tm, &pflags, &out->iterations)) {
+                            lo2 = mid;
+                            copy_f(self->best_f, self->pass_f, self->T.m);
+                            best_flags = pflags;
+                        } else {
+                            hi2 = mid;
+                        }
+                    }
+                    t[y] = lo2 * t0[y];
+                }
+            }
         }
         flags |= HF_MP_FLAG_INFEASIBLE;
     }

@@ -17,7 +17,7 @@
 /// (~1,300); with any other limit active, the exact dual Newton solver, typically 3-4
 /// iterations (~4,100). Otherwise (infeasible demands, astern, PAPER rudder mode, under-actuation)
 /// the general active-set path: one 3x3 Cholesky solve per iteration, at most HF_MP_MAX_ITER
-/// iterations per pass and at most 1 + HF_DOF + HF_MP_BISECT passes. The whole step is bounded
+/// iterations per pass and at most HF_MP_MAX_PASSES passes. The whole step is bounded
 /// by cfg.work_budget (default HF_MP_WORK_BUDGET dual evaluations + active-set solves, about
 /// 0.27 M instructions on the tanker at most; docs/alloc.md gives the measured worst tick and
 /// the quality lost when the budget runs out, HF_MP_FLAG_BUDGET).
@@ -47,11 +47,22 @@ extern "C" {
 /// (resolution 2^-HF_MP_BISECT of that axis' demand).
 #define HF_MP_BISECT 12
 
+/// Bisection steps of the give-back when the demand is infeasible: each lower-priority axis
+/// yielded entirely gets back the largest share of its (clamped) demand still producible with
+/// the higher-priority axes fixed (resolution 2^-HF_MP_GIVEBACK_BISECT of that demand), after
+/// one pass that tries the whole of it.
+#define HF_MP_GIVEBACK_BISECT 8
+
+/// Bound on the allocation passes of one hf_minpower_step: the first pass, one per axis to find
+/// the yielding one, HF_MP_BISECT on its scale, and for each of the (at most HF_DOF - 1) axes
+/// yielded entirely 1 + HF_MP_GIVEBACK_BISECT (1 + 3 + 12 + 2 * 9 = 34).
+#define HF_MP_MAX_PASSES (1 + HF_DOF + HF_MP_BISECT + (HF_DOF - 1) * (1 + HF_MP_GIVEBACK_BISECT))
+
 /// Default work budget of one hf_minpower_step (hf_minpower_config_t.work_budget): dual
 /// evaluations plus active-set solves. It bounds the worst tick (docs/alloc.md, "Worst-case
 /// tick", for the measured instruction counts and the quality lost when it runs out).
 #ifndef HF_MP_WORK_BUDGET
-#define HF_MP_WORK_BUDGET 250U
+#define HF_MP_WORK_BUDGET 1100U
 #endif
 
 /// Output flags (bit set, hf_minpower_output_t.flags).
@@ -86,7 +97,9 @@ typedef struct {
     /// Axes in the order they are KEPT when the demand is infeasible: priority[0] is kept
     /// longest, priority[2] yields first. Values 0 = surge X, 1 = sway Y, 2 = yaw N, a
     /// permutation. Default {2, 1, 0}: yaw kept first (a heading loss turns the hull beam-on
-    /// to the weather and multiplies the load), then sway, then surge.
+    /// to the weather and multiplies the load), then sway, then surge. Lexicographic: a
+    /// lower-priority axis keeps the largest share still producible once the higher-priority
+    /// axes are settled (HF_MP_GIVEBACK_BISECT), never zero just because it yielded first.
     uint8_t priority[HF_DOF];
     /// false (default, also what a zeroed struct gives): hf_minpower_step takes the fast
     /// paths (closed form with no active limit; rudder-only limit by a rank-one update).
@@ -95,7 +108,7 @@ typedef struct {
     bool general_only;
     /// Work budget of one step: dual-function evaluations plus active-set solves (each about
     /// 0.5-1 k instructions on the tanker). Default HF_MP_WORK_BUDGET; 0: unbounded (at most
-    /// 1 + HF_DOF + HF_MP_BISECT passes of HF_MP_MAX_ITER iterations and 2 dual solves each).
+    /// HF_MP_MAX_PASSES passes of HF_MP_MAX_ITER iterations and 2 dual solves each).
     /// When it runs out the step returns the best result found so far with HF_MP_FLAG_BUDGET.
     uint32_t work_budget;
 } hf_minpower_config_t;
