@@ -348,7 +348,8 @@ void hf_thrlim_step(hf_thrlim_t *self, hf_thr_mask_t ready, hf_thrmap_output_t *
             const hf_real_t d = full ? hf_wrap_pi(want - a_prev) : want - a_prev;
             const hf_real_t da = self->da_max_rad[i];
             if (d > da || d < -da) {
-                const hf_real_t step = d > HF_R(0.0) ? da : -da;
+                const hf_real_t dam = da - HF_REAL_EPS * (hf_fabs(a_prev) + da); /* as speed */
+                const hf_real_t step = d > HF_R(0.0) ? dam : -dam;
                 angle = full ? hf_wrap_pi(a_prev + step)
                              : hf_clamp(a_prev + step, cfg->angle_min_rad, cfg->angle_max_rad);
                 lim = true;
@@ -364,7 +365,10 @@ void hf_thrlim_step(hf_thrlim_t *self, hf_thr_mask_t ready, hf_thrmap_output_t *
         hf_real_t n = n_want;
         hf_real_t thrust = hf_isfinite(cmd->thrust_N) ? cmd->thrust_N : HF_R(0.0);
         if (dn > dn_max || dn < -dn_max || !hf_isfinite(cmd->speed_rps)) {
-            n = dn > dn_max ? n_prev + dn_max : (dn < -dn_max ? n_prev - dn_max : n_prev);
+            /* One rounding of the sum may add half an ulp of n: step short by one ulp so the
+             * step actually commanded never exceeds dn_max (matters in float). */
+            const hf_real_t step = dn_max - HF_REAL_EPS * (hf_fabs(n_prev) + dn_max);
+            n = dn > dn_max ? n_prev + step : (dn < -dn_max ? n_prev - step : n_prev);
             thrust = hf_clamp(hf_thrmap_thrust_N(n, cfg->k_thrust_N_s2), -cfg->max_rev_N,
                               cfg->max_fwd_N);
             lim = lim || dn > dn_max || dn < -dn_max;
