@@ -50,7 +50,12 @@ endif()
 # End to end (hf-controller against hf-plant over udpm inside `unshare -n`).
 if(TARGET hf-plant)
   set(cases cli bad_vessel lockstep_closed_loop rov_track_lockstep sigterm_stops_thrust refused_set_point
-            thruster_fault realtime sigint_realtime realtime_not_permitted)
+            thruster_fault realtime sigint_realtime)
+  # A refused mlockall cannot be provoked under AddressSanitizer: it intercepts mlockall as a
+  # no-op that succeeds, so that case runs in the builds without sanitizers only.
+  if(NOT HF_SANITIZE)
+    list(APPEND cases realtime_not_permitted)
+  endif()
   if(heapcount)
     list(APPEND cases heap_steady_state heap_steady_state_realtime)
   endif()
