@@ -11,7 +11,7 @@
 ///     publication of HF_CMD / HF_STATUS encoded into a buffer inside the struct.
 ///
 /// No heap after hf_lcm_bridge_open: lcm-gen's `*_publish()` mallocs an encode buffer per call
-/// and its typed `*_subscribe()` stub prints to stderr on a bad buffer, so neither is used;
+/// and its typed `*_subscribe()` handler prints to stderr on a bad buffer, so neither is used;
 /// the bridge encodes into its own buffer and calls lcm_publish(), and subscribes raw. LCM's
 /// own udpm receive path allocates only once per new channel name, when more than 2000
 /// messages are queued, when its 200 kB receive ring overflows, and for messages above
