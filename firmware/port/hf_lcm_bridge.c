@@ -243,9 +243,9 @@ int hf_bridge_decode_waypoints(const void *buf, size_t len, hf_bridge_track_t *o
     return 0;
 }
 
-void hf_bridge_fill_cmd(const hf_thrmap_output_t *thr, uint32_t n, hf_mask_t enabled,
-                        hf_bridge_mode_t mode, int64_t seq, int64_t meas_sim_time_us,
-                        int64_t timestamp_us, holdfast_thruster_command_t *msg)
+/* The common part of every command: zeroed, header filled, n clamped to the capacity (returned). */
+static uint32_t cmd_header(uint32_t n, hf_bridge_mode_t mode, int64_t seq, int64_t meas_sim_time_us,
+                           int64_t timestamp_us, holdfast_thruster_command_t *msg)
 {
     memset(msg, 0, sizeof(*msg));
     if (n > HF_MAX_THRUSTERS) {
@@ -256,6 +256,14 @@ void hf_bridge_fill_cmd(const hf_thrmap_output_t *thr, uint32_t n, hf_mask_t ena
     msg->seq = seq;
     msg->n_thrusters = (int32_t)n;
     msg->mode = (int8_t)mode;
+    return n;
+}
+
+void hf_bridge_fill_cmd(const hf_thrmap_output_t *thr, uint32_t n, hf_mask_t enabled,
+                        hf_bridge_mode_t mode, int64_t seq, int64_t meas_sim_time_us,
+                        int64_t timestamp_us, holdfast_thruster_command_t *msg)
+{
+    n = cmd_header(n, mode, seq, meas_sim_time_us, timestamp_us, msg);
     for (uint32_t i = 0; i < n; ++i) {
         msg->thrust_N[i] = (double)thr->cmd[i].thrust_N;
         msg->rpm[i] = 60.0 * (double)thr->cmd[i].speed_rps;
@@ -269,15 +277,7 @@ void hf_bridge_fill_zero_cmd(uint32_t n, const hf_real_t angle_rad[HF_MAX_THRUST
                              hf_bridge_mode_t mode, int64_t seq, int64_t meas_sim_time_us,
                              int64_t timestamp_us, holdfast_thruster_command_t *msg)
 {
-    memset(msg, 0, sizeof(*msg));
-    if (n > HF_MAX_THRUSTERS) {
-        n = HF_MAX_THRUSTERS;
-    }
-    msg->timestamp_us = timestamp_us;
-    msg->meas_sim_time_us = meas_sim_time_us;
-    msg->seq = seq;
-    msg->n_thrusters = (int32_t)n;
-    msg->mode = (int8_t)mode;
+    n = cmd_header(n, mode, seq, meas_sim_time_us, timestamp_us, msg);
     for (uint32_t i = 0; i < n; ++i) {
         const double a = angle_rad != NULL ? (double)angle_rad[i] : 0.0;
         msg->angle_rad[i] = finite(a) ? a : 0.0;
