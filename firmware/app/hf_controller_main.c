@@ -455,9 +455,9 @@ static void print_summary(const options_t *o, const char *vessel_name, double ru
                       r->err_lost_arb, r->err_trx);
         (void)fprintf(f,
                       "  can link          interface down %u, reopens %u, reopen failures %u; "
-                      "drive timeouts %u, drive faults %u; feedback to the app %u\n",
+                      "drive timeouts %u, resyncs %u, drive faults %u; feedback to the app %u\n",
                       t->down + r->down, t->reopens + r->reopens, t->reopen_fails + r->reopen_fails,
-                      k->drive_timeouts, k->drive_faults, k->delivered);
+                      k->drive_timeouts, k->rx_resync, k->drive_faults, k->delivered);
         if (g_can.cfg.latency) {
             (void)fprintf(f,
                           "  can latency       tick to wire p50 %u us, p99 %u us, max %u us (%llu "

@@ -125,6 +125,27 @@ static void count_refusal(hf_can_link_t *link, hf_can_status_t st)
     }
 }
 
+/// The Counter check of a drive's frame. After a silence beyond the timeout (the drive timed
+/// out: no ThrFb accepted for more than timeout_us, or reported so at the last delivery) the
+/// frame re-synchronises the sequence, as AUTOSAR E2E does after a timeout: any counter is
+/// accepted as the new reference (its CRC has been checked already), except the counter of the
+/// last accepted frame of that identifier (have_last, last), which is checked as usual (a node
+/// replaying the drive's last frame stays refused).
+static hf_can_status_t check_counter(hf_can_link_t *link, const hf_can_link_drive_t *d,
+                                     hf_can_seq_t *seq, uint8_t counter, bool have_last,
+                                     uint8_t last, int64_t now_us)
+{
+    /* timed_out: reported silent at the last delivery (so a DrvStatus read in the same poll
+       as the drive's first ThrFb back resynchronises too) */
+    const bool silent =
+        d->timed_out || (d->have_fb && now_us - d->last_fb_us > link->cfg.timeout_us);
+    if (silent && seq->synced && !(have_last && counter == last)) {
+        hf_can_seq_reset(seq);
+        inc(&link->count.rx_resync);
+    }
+    return hf_can_seq_check(seq, counter);
+}
+
 void hf_can_link_rx_frame(hf_can_link_t *link, const hf_can_frame_t *frame, int64_t rx_time_ns,
                           int64_t now_us)
 {
@@ -153,7 +174,7 @@ void hf_can_link_rx_frame(hf_can_link_t *link, const hf_can_frame_t *frame, int6
         hf_can_thr_fb_t fb;
         hf_can_status_t st = hf_can_unpack_thr_fb(frame, &fb);
         if (st == HF_CAN_OK) {
-            st = hf_can_seq_check(&d->seq_fb, fb.counter);
+            st = check_counter(link, d, &d->seq_fb, fb.counter, d->have_fb, d->fb.counter, now_us);
         }
         if (st != HF_CAN_OK) {
             count_refusal(link, st);
@@ -168,7 +189,8 @@ void hf_can_link_rx_frame(hf_can_link_t *link, const hf_can_frame_t *frame, int6
         hf_can_drv_status_t s;
         hf_can_status_t st = hf_can_unpack_drv_status(frame, &s);
         if (st == HF_CAN_OK) {
-            st = hf_can_seq_check(&d->seq_status, s.counter);
+            st = check_counter(link, d, &d->seq_status, s.counter, d->have_status,
+                               d->status.counter, now_us);
         }
         if (st != HF_CAN_OK) {
             count_refusal(link, st);
@@ -250,8 +272,8 @@ const holdfast_thruster_feedback_t *hf_can_link_feedback(hf_can_link_t *link, in
                       HOLDFAST_THRUSTER_FEEDBACK_T_FAULT_FAILED;
             if (!d->timed_out) {
                 /* the counter sequence is kept: a sender replaying its last frame stays
-                   refused (a repeat); a drive back with a new counter is accepted from its
-                   second frame (the first is a jump that restarts the sequence) */
+                   refused (a repeat); the first frame of a drive back with another counter
+                   re-synchronises it (check_counter) */
                 inc(&link->count.drive_timeouts);
             }
         } else if (faulted && !d->faulted) {

@@ -16,10 +16,11 @@
 ///     longer than timeout_us (or never heard for timeout_us after the first tick) gets
 ///     FAULT_FEEDBACK_LOST | FAULT_FAILED: the app leaves every FAILED thruster out of the
 ///     allocation in that very tick. A value sent Invalid sets FAULT_FEEDBACK_LOST (angles then
-///     not used) and reads 0. Only an accepted frame restarts a drive's silence clock: replays
-///     (a repeated Counter) stay refused after a timeout too; a drive back after a silence is
-///     accepted from its second frame (its first is a Counter jump, which restarts the
-///     sequence).
+///     not used) and reads 0. Only an accepted frame restarts a drive's silence clock. A drive
+///     back after a silence longer than timeout_us is accepted from its first frame: that
+///     frame (its CRC checked) re-synchronises the Counter of its identifier, as AUTOSAR E2E
+///     after a timeout, whatever its step, except a repeat of the last accepted Counter (a
+///     replay of the drive's last frame stays refused after a timeout too).
 ///  3. the app's tick, then hf_can_link_send(): one ThrCmd per thruster from the tick's
 ///     holdfast_thruster_command_t (Counter and CRC by the codec) and the CtrlHeartbeat (at most
 ///     once per heartbeat_us), each one non-blocking write.
@@ -81,6 +82,8 @@ typedef struct {
     uint32_t rx_bad_crc;     ///< frames refused for their CRC
     uint32_t rx_bad_counter; ///< frames refused for their Counter (repeat / jump)
     uint32_t rx_bad_frame;   ///< frames refused for length, identifier or range
+    uint32_t rx_resync;      ///< Counter sequences re-synchronised by the first frame of a
+                             ///< drive after a silence beyond the timeout
     uint32_t rx_other;       ///< frames of another kind or thruster >= n (ignored)
     uint32_t rx_own;         ///< own command frames seen (latency measurement)
     uint32_t drive_timeouts; ///< drives that went silent beyond the timeout (transitions)

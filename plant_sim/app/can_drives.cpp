@@ -38,6 +38,20 @@ constexpr double kFbThrustMax_N = 2.0e6;
 constexpr double kFbSpeedMax_rps = 4000.0 / 60.0;
 constexpr double kFbAngleMax_rad = 3.1424;
 
+} // namespace
+
+bool resync(hf_can_seq_t *seq, uint8_t counter, uint8_t last_accepted)
+{
+    if (!seq->synced || counter == last_accepted) {
+        return false;
+    }
+    hf_can_seq_reset(seq);
+    return true;
+}
+
+namespace
+{
+
 Reject reject_of(hf_can_status_t st)
 {
     switch (st) {
@@ -235,6 +249,18 @@ hf_can_status_t CanDrive::on_command(const hf_can_frame_t &f, double t_s)
         st = HF_CAN_E_ID;
     }
     if (st == HF_CAN_OK) {
+        // After a silence of watchdog_s or more (the drive timed out) the first frame whose
+        // CRC checks re-synchronises the sequence (AUTOSAR E2E after a timeout): any step but
+        // a repeat of the last accepted counter (a replayed last frame stays refused).
+        if (has_cmd_ && t_s - last_cmd_t_s_ >= dc_.watchdog_s) {
+            if (have_saved_) { // a stray jump during the silence is forgotten
+                seq_ = saved_;
+                have_saved_ = false;
+            }
+            if (resync(&seq_, c.counter, last_.counter)) {
+                cnt_.resyncs++;
+            }
+        }
         st = check_counter(c.counter);
     }
     if (st != HF_CAN_OK) {
@@ -284,9 +310,8 @@ hfplant::ThrusterCommand CanDrive::output(double t_s, double hb_expiry_s)
         ramping_ = true;
         cnt_.watchdog_trips++;
         ramp_.start(held_, expiry);
-        // docs/can.md: a valid command after a timeout starts a new sequence
-        hf_can_seq_reset(&seq_);
-        have_saved_ = false;
+        // docs/can.md: the first valid command after the timeout re-synchronises the counter
+        // (on_command)
     }
     return ramp_.at(t_s);
 }
@@ -407,6 +432,11 @@ void CanDriveBus::receive(const hf_can_frame_t &f, double t_s)
     hf_can_heartbeat_t hb{};
     hf_can_status_t st = hf_can_unpack_heartbeat(&f, &hb);
     if (st == HF_CAN_OK) {
+        // the heartbeat back after its timeout: re-synchronised as a drive's commands
+        if (hb_seen_ && dc_.heartbeat_timeout_s > 0.0 &&
+            t_s >= hb_last_t_s_ + dc_.heartbeat_timeout_s) {
+            (void)resync(&hb_seq_, hb.counter, hb_last_counter_);
+        }
         st = hf_can_seq_check(&hb_seq_, hb.counter);
     }
     if (st != HF_CAN_OK) {
@@ -418,6 +448,7 @@ void CanDriveBus::receive(const hf_can_frame_t &f, double t_s)
         return;
     }
     cnt_.hb_accepted++;
+    hb_last_counter_ = hb.counter;
     hb_seen_ = true;
     hb_last_t_s_ = t_s;
 }
@@ -437,7 +468,6 @@ double CanDriveBus::hb_expiry(double t_s)
     if (t_s >= e && !hb_lost_) {
         hb_lost_ = true;
         cnt_.hb_timeouts++;
-        hf_can_seq_reset(&hb_seq_);
     } else if (t_s < e) {
         hb_lost_ = false;
     }

@@ -50,6 +50,13 @@ struct DriveConfig {
     double status_period_s = 1.0;
 };
 
+/// After a timeout (no valid frame of that identifier for the timeout or longer): forget the
+/// sequence so that `counter` is taken as the new reference (AUTOSAR E2E after a timeout),
+/// unless it is `last_accepted`, the counter of the last accepted frame (a replay of the last
+/// frame is then checked, and refused, as before) or nothing was synchronised yet. Returns
+/// true when the sequence was reset. Called after the frame's CRC has checked.
+bool resync(hf_can_seq_t *seq, uint8_t counter, uint8_t last_accepted);
+
 /// Check a DriveConfig: empty when valid, else what is wrong ("watchdog_s must be > 0").
 std::string check_drive_config(const DriveConfig &c);
 
@@ -77,6 +84,8 @@ struct DriveCounters {
     std::array<uint64_t, kRejectCount> rejected{}; ///< refused frames, per Reject reason
     uint64_t watchdog_trips = 0; ///< ramps started (command watchdog or heartbeat loss)
     uint64_t resumes = 0;        ///< ramps ended by a valid command
+    uint64_t resyncs = 0;        ///< counter sequences re-synchronised by the first frame after a
+                                 ///< silence of watchdog_s or more
     uint64_t fb_sent = 0;        ///< ThrFb frames packed
     uint64_t status_sent = 0;    ///< DrvStatus frames packed
     /// Sum of rejected[].
@@ -130,8 +139,9 @@ class CanDrive
     CanDrive(uint8_t index, const hfplant::ThrusterConfig &cfg, const DriveConfig &dc);
 
     /// A ThrCmd frame for this drive received at t_s (non-decreasing). Checks, in order:
-    /// unpack (length, identifier, CRC, DBC ranges), counter (tolerance; after a watchdog
-    /// ramp the next counter starts a new sequence), the thruster's limits. HF_CAN_OK: the
+    /// unpack (length, identifier, CRC, DBC ranges), counter (tolerance; after a
+    /// silence of watchdog_s or more the first frame re-synchronises the counter, resync()),
+    /// the thruster's limits. HF_CAN_OK: the
     /// command is the drive's new set point (an Invalid set point stops the drive); else the
     /// frame is counted in rejected[reason], BAD_COMMAND and the E2E drive fault are set, and
     /// the previous valid command stays. A frame that passed the counter check but failed the
@@ -272,6 +282,7 @@ class CanDriveBus
     bool hb_seen_ = false;
     bool hb_lost_ = false;
     double hb_last_t_s_ = 0.0;
+    uint8_t hb_last_counter_ = 0; ///< Counter of the last accepted heartbeat
     bool status_started_ = false;
     double next_status_t_s_ = 0.0;
     BusCounters cnt_;

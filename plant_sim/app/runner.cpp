@@ -621,13 +621,14 @@ void print_can(std::FILE *out, const Scenario &sc, const Runner &rn)
         const DriveCounters &c = bus.drive(i).counters();
         (void)std::fprintf(out,
                            "  CAN drive %-2zu      accepted %llu, refused %llu (%s), invalid set "
-                           "point %llu, lost %llu, watchdog %llu, resumed %llu, feedback %llu, "
-                           "status %llu  [%s]\n",
+                           "point %llu, lost %llu, watchdog %llu, resumed %llu, resynced %llu, "
+                           "feedback %llu, status %llu  [%s]\n",
                            i, static_cast<ull>(c.accepted), static_cast<ull>(c.rejected_total()),
                            reasons_text(c.rejected).c_str(), static_cast<ull>(c.invalid_sp),
                            static_cast<ull>(c.lost), static_cast<ull>(c.watchdog_trips),
-                           static_cast<ull>(c.resumes), static_cast<ull>(c.fb_sent),
-                           static_cast<ull>(c.status_sent), sc.vessel.thrusters[i].name.c_str());
+                           static_cast<ull>(c.resumes), static_cast<ull>(c.resyncs),
+                           static_cast<ull>(c.fb_sent), static_cast<ull>(c.status_sent),
+                           sc.vessel.thrusters[i].name.c_str());
     }
 }
 
@@ -740,8 +741,8 @@ bool write_summary_json(const std::string &path, const Scenario &sc, const Optio
                  ", \"refused_by_reason\": " + json_reasons(d.rejected) +
                  ", \"invalid_set_point\": " + u(d.invalid_sp) + ", \"lost\": " + u(d.lost) +
                  ", \"watchdog_trips\": " + u(d.watchdog_trips) + ", \"resumes\": " + u(d.resumes) +
-                 ", \"feedback_sent\": " + u(d.fb_sent) + ", \"status_sent\": " + u(d.status_sent) +
-                 "}";
+                 ", \"resyncs\": " + u(d.resyncs) + ", \"feedback_sent\": " + u(d.fb_sent) +
+                 ", \"status_sent\": " + u(d.status_sent) + "}";
         }
         c += "\n    ]\n  }";
         kv("can", c, true);

@@ -358,19 +358,99 @@ test_can_link__a_silent_drive_is_not_ready_after_the_timeout_and_back_when_heard
                      HOLDFAST_THRUSTER_FEEDBACK_T_FAULT_FAILED |
                          HOLDFAST_THRUSTER_FEEDBACK_T_FAULT_FEEDBACK_LOST);
     assert_int_equal(g_link.count.drive_timeouts, 1);
-    /* it comes back with its counter far ahead: the first frame is a jump (refused, the
-       sequence restarts from it), the second is accepted */
+    /* it comes back with its counter far ahead: after the silence its first frame
+       re-synchronises the sequence (AUTOSAR E2E after a timeout) and is accepted: ready again
+       in that very tick */
     g_fb_counter[5] = (uint8_t)((g_fb_counter[5] + 9u) % 16u);
     drives_answer(0x3Fu, NULL);
     tick(t);
     t += PERIOD_US;
-    assert_int_equal(g_app.ready, 0x1F);
-    assert_int_equal(g_link.count.rx_bad_counter, 1);
+    assert_int_equal(g_app.ready, 0x3F);
+    assert_int_equal(g_link.count.rx_bad_counter, 0);
+    assert_int_equal(g_link.count.rx_resync, 1);
     drives_answer(0x3Fu, NULL);
     tick(t);
     assert_int_equal(g_app.ready, 0x3F);
-    assert_int_equal(g_link.count.rx_bad_counter, 1);
+    assert_int_equal(g_link.count.rx_bad_counter, 0);
+    assert_int_equal(g_link.count.rx_resync, 1);
     assert_int_equal(g_link.count.drive_timeouts, 1);
+}
+
+static void
+test_can_link__after_a_timeout_the_first_frame_with_a_good_crc_resyncs_the_counter(void **state)
+{
+    (void)state;
+    enter_dp();
+    int64_t t = 0;
+    for (int k = 0; k < 3; ++k, t += PERIOD_US) {
+        drives_answer(0x3Fu, NULL);
+        hf_can_frame_t s = status_frame(4u, HF_CAN_DRV_RUNNING);
+        fake_can_push_frame(&g_f, &s);
+        tick(t);
+    }
+    assert_int_equal(g_app.ready, 0x3F);
+    /* within the timeout a counter jump is refused as before (no resync) */
+    g_fb_counter[3] = (uint8_t)((g_fb_counter[3] + 7u) % 16u);
+    drives_answer(0x3Fu, NULL);
+    tick(t);
+    t += PERIOD_US;
+    assert_int_equal(g_link.count.rx_bad_counter, 1);
+    assert_int_equal(g_link.count.rx_resync, 0);
+    /* drive 4 falls silent (feedback and status) beyond the timeout */
+    const uint8_t last_fb = (uint8_t)((g_fb_counter[4] + 15u) % 16u);
+    const uint8_t last_st = (uint8_t)((g_st_counter[4] + 15u) % 16u);
+    const int64_t heard = t - PERIOD_US;
+    while (t - heard <= TIMEOUT_US) {
+        drives_answer(0x2Fu, NULL);
+        tick(t);
+        t += PERIOD_US;
+    }
+    drives_answer(0x2Fu, NULL);
+    tick(t);
+    t += PERIOD_US;
+    assert_int_equal(g_app.ready, 0x2F);
+    assert_int_equal(g_link.count.drive_timeouts, 1);
+    /* after the silence: a frame with a bad CRC does not resynchronise (refused for its CRC) */
+    g_fb_counter[4] = (uint8_t)((g_fb_counter[4] + 5u) % 16u);
+    hf_can_frame_t bad = fb_frame(4u, 0u);
+    bad.data[HF_CAN_CRC_BYTE] ^= 0x80u;
+    fake_can_push_frame(&g_f, &bad);
+    /* a replay of its last accepted frame (the same Counter): still refused, a repeat */
+    g_fb_counter[4] = last_fb;
+    hf_can_frame_t replay = fb_frame(4u, 0u);
+    fake_can_push_frame(&g_f, &replay);
+    drives_answer(0x2Fu, NULL);
+    tick(t);
+    t += PERIOD_US;
+    assert_int_equal(g_link.count.rx_bad_crc, 1);
+    assert_int_equal(g_link.count.rx_bad_counter, 2);
+    assert_int_equal(g_link.count.rx_resync, 0);
+    assert_int_equal(g_app.ready, 0x2F);
+    /* the drive back, its counters moved on by 11 (feedback) and 6 (status): the first frame
+       of each identifier is accepted as the new reference, the drive ready in that tick */
+    g_fb_counter[4] = (uint8_t)((last_fb + 11u) % 16u);
+    g_st_counter[4] = (uint8_t)((last_st + 6u) % 16u);
+    const uint32_t fb0 = g_link.count.rx_fb, st0 = g_link.count.rx_status;
+    drives_answer(0x3Fu, NULL);
+    hf_can_frame_t s = status_frame(4u, HF_CAN_DRV_RUNNING);
+    fake_can_push_frame(&g_f, &s);
+    tick(t);
+    t += PERIOD_US;
+    assert_int_equal(g_link.count.rx_fb, fb0 + 6u);
+    assert_int_equal(g_link.count.rx_status, st0 + 1u);
+    assert_int_equal(g_link.count.rx_resync, 2);
+    assert_int_equal(g_link.count.rx_bad_counter, 2);
+    assert_int_equal(g_app.ready, 0x3F);
+    /* and the sequence goes on from it: +1 accepted, a jump (no silence now) refused */
+    drives_answer(0x3Fu, NULL);
+    tick(t);
+    t += PERIOD_US;
+    assert_int_equal(g_link.count.rx_fb, fb0 + 12u);
+    g_fb_counter[4] = (uint8_t)((g_fb_counter[4] + 8u) % 16u);
+    drives_answer(0x10u, NULL);
+    tick(t);
+    assert_int_equal(g_link.count.rx_bad_counter, 3);
+    assert_int_equal(g_link.count.rx_resync, 2);
 }
 
 static void
@@ -591,6 +671,7 @@ int main(void)
         T(test_can_link__a_value_the_wire_cannot_carry_is_sent_invalid),
         T(test_can_link__a_drive_reporting_a_fault_is_allocated_away_in_that_tick),
         T(test_can_link__a_silent_drive_is_not_ready_after_the_timeout_and_back_when_heard),
+        T(test_can_link__after_a_timeout_the_first_frame_with_a_good_crc_resyncs_the_counter),
         T(test_can_link__a_drive_never_heard_is_not_ready_once_the_timeout_has_passed),
         T(test_can_link__bad_crc_and_replayed_counter_are_refused),
         T(test_can_link__a_full_queue_drops_frames_counted_and_the_next_tick_sends),

@@ -370,6 +370,54 @@ TEST(PlantCan, test_plant_can__valid_command_after_the_watchdog_resumes)
     EXPECT_EQ(d.counters().rejected_total(), 0u);
 }
 
+TEST(PlantCan, test_plant_can__after_a_silence_the_first_frame_with_a_good_crc_resyncs)
+{
+    // lockstep drains frames without output() between them: the resync must not depend on
+    // the ramp having been started
+    const auto thr = tanker();
+    DriveConfig dc;
+    dc.watchdog_s = 1.0;
+    CanDrive d(kMain, thr[kMain], dc);
+    ASSERT_EQ(d.on_command(thrust_frame(kMain, 900e3, 0.0, 3), 0.0), HF_CAN_OK);
+    ASSERT_EQ(d.on_command(thrust_frame(kMain, 900e3, 0.0, 4), 0.5), HF_CAN_OK);
+    // within the watchdog a jump is refused (no resync)
+    EXPECT_EQ(d.on_command(thrust_frame(kMain, 100e3, 0.0, 12), 0.9), HF_CAN_E_SEQUENCE);
+    EXPECT_EQ(d.counters().resyncs, 0u);
+    // 1.0 s after the last valid command (0.5 s): silent for the watchdog time
+    hf_can_frame_t bad = thrust_frame(kMain, 200e3, 0.0, 9);
+    bad.data[HF_CAN_CRC_BYTE] ^= 0x04u;
+    EXPECT_EQ(d.on_command(bad, 1.5), HF_CAN_E_CRC); // a bad CRC never resynchronises
+    EXPECT_EQ(d.on_command(thrust_frame(kMain, 200e3, 0.0, 4), 1.6), HF_CAN_E_REPEAT); // replay
+    EXPECT_EQ(d.counters().resyncs, 0u);
+    EXPECT_EQ(rej(d, Reject::Crc), 1u);
+    EXPECT_EQ(rej(d, Reject::Repeat), 1u);
+    // the controller back with its counter 5 ahead: accepted at once, the new reference
+    ASSERT_EQ(d.on_command(thrust_frame(kMain, 300e3, 0.0, 9), 1.7), HF_CAN_OK);
+    EXPECT_EQ(d.counters().resyncs, 1u);
+    EXPECT_NEAR(thrust_of(d.output(1.7, kNoHb), 6.7e5), 300e3, 1.0);
+    ASSERT_EQ(d.on_command(thrust_frame(kMain, 310e3, 0.0, 10), 1.8), HF_CAN_OK);
+    EXPECT_EQ(d.on_command(thrust_frame(kMain, 310e3, 0.0, 15), 1.9), HF_CAN_E_SEQUENCE);
+    EXPECT_EQ(d.counters().resyncs, 1u);
+    EXPECT_EQ(d.counters().accepted, 4u);
+    // the heartbeat likewise: back after its timeout with a jump, accepted on its first frame
+    dc.heartbeat_timeout_s = 0.5;
+    CanDriveBus bus(thr, dc);
+    const auto n = static_cast<uint8_t>(thr.size());
+    bus.receive(heartbeat(n, 0), 0.0);
+    bus.receive(heartbeat(n, 1), 0.1);
+    bus.receive(heartbeat(n, 9), 0.3); // a jump within the timeout: refused
+    EXPECT_EQ(bus.counters().hb_accepted, 2u);
+    bus.receive(heartbeat(n, 1), 0.7);         // its last accepted frame replayed after the timeout
+    EXPECT_EQ(bus.counters().hb_accepted, 2u); // refused
+    bus.receive(heartbeat(n, 7), 0.8);         // back: resynchronised
+    EXPECT_EQ(bus.counters().hb_accepted, 3u);
+    bus.receive(heartbeat(n, 8), 0.9);
+    EXPECT_EQ(bus.counters().hb_accepted, 4u);
+    bus.receive(heartbeat(n, 14), 1.0); // a jump, no silence: refused
+    EXPECT_EQ(bus.counters().hb_accepted, 4u);
+    EXPECT_EQ(bus.counters().hb_rejected[static_cast<std::size_t>(Reject::Sequence)], 3u);
+}
+
 TEST(PlantCan, test_plant_can__heartbeat_loss_ramps_once_a_heartbeat_was_seen)
 {
     const auto thr = tanker();
