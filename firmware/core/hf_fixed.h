@@ -139,18 +139,20 @@ static inline q31_t hf_q31_clamp(q31_t a, q31_t lo, q31_t hi)
 }
 
 /// double -> Q31: round(x 2^31), saturated to [HF_Q31_MIN, HF_Q31_MAX], NaN -> 0.
+/// x is compared with the bounds before it is scaled (x 2^31 >= 2^31 - 1 exactly when
+/// x >= 1 - 2^-31, as the scaling by 2^31 is exact), so that no product can overflow.
 static inline q31_t hf_q31_from_f64(double x)
 {
-    const double y = x * 2147483648.0;
-    if (!(y == y)) {
+    if (!(x == x)) {
         return 0;
     }
-    if (y >= 2147483647.0) {
+    if (x >= 2147483647.0 / 2147483648.0) {
         return HF_Q31_MAX;
     }
-    if (y <= -2147483648.0) {
+    if (x <= -1.0) {
         return HF_Q31_MIN;
     }
+    const double y = x * 2147483648.0;
     return (q31_t)(int64_t)(y >= 0.0 ? y + 0.5 : y - 0.5);
 }
 
@@ -158,16 +160,16 @@ static inline q31_t hf_q31_from_f64(double x)
 /// result are then zero unless |x| < 2^-7).
 static inline q31_t hf_q31_from_f32(float x)
 {
-    const float y = x * 2147483648.0f;
-    if (!(y == y)) {
+    if (!(x == x)) {
         return 0;
     }
-    if (y >= 2147483648.0f) {
+    if (x >= 1.0f) {
         return HF_Q31_MAX;
     }
-    if (y <= -2147483648.0f) {
+    if (x <= -1.0f) {
         return HF_Q31_MIN;
     }
+    const float y = x * 2147483648.0f;
     return (q31_t)(int64_t)(y >= 0.0f ? y + 0.5f : y - 0.5f);
 }
 
@@ -234,18 +236,19 @@ static inline q31_t hf_q31_from_q15(q15_t a)
 }
 
 /// double -> Q15: round(x 2^15), saturated, NaN -> 0.
+/// (The bounds are compared before the scaling, as in hf_q31_from_f64.)
 static inline q15_t hf_q15_from_f64(double x)
 {
-    const double y = x * 32768.0;
-    if (!(y == y)) {
+    if (!(x == x)) {
         return 0;
     }
-    if (y >= 32767.0) {
+    if (x >= 32767.0 / 32768.0) {
         return HF_Q15_MAX;
     }
-    if (y <= -32768.0) {
+    if (x <= -1.0) {
         return HF_Q15_MIN;
     }
+    const double y = x * 32768.0;
     return (q15_t)(int32_t)(y >= 0.0 ? y + 0.5 : y - 0.5);
 }
 

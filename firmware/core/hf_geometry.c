@@ -80,12 +80,15 @@ hf_col_mask_t hf_cfgmat_columns_of(const hf_cfgmat_t *self, hf_thr_mask_t thr_ma
 uint32_t hf_cfgmat_rank(const hf_cfgmat_t *self, hf_col_mask_t col_mask)
 {
     /* Rank of the 3 x k matrix by row reduction on the columns in col_mask; the tolerance is
-     * relative to the largest entry so that metres and newtons mix safely. */
+     * relative to the largest entry so that metres and newtons mix safely. The `loop unroll`
+     * comments are for Frama-C EVA (docs/eva.md): it then follows every column on its own. */
     hf_real_t a[HF_DOF][HF_MAX_GEN];
     uint32_t k = 0;
     hf_real_t scale[HF_DOF] = {HF_R(0.0), HF_R(0.0), HF_R(0.0)};
+    /*@ loop unroll HF_MAX_GEN; */
     for (uint32_t j = 0; j < self->m; ++j) {
         if ((col_mask >> j) & 1U) {
+            /*@ loop unroll HF_DOF; */
             for (uint32_t r = 0; r < HF_DOF; ++r) {
                 a[r][k] = self->t[r][j];
                 scale[r] = hf_max(scale[r], hf_fabs(self->t[r][j]));
@@ -94,14 +97,18 @@ uint32_t hf_cfgmat_rank(const hf_cfgmat_t *self, hf_col_mask_t col_mask)
         }
     }
     /* Row-scale so that each axis (force vs moment) counts equally. */
+    /*@ loop unroll HF_DOF; */
     for (uint32_t r = 0; r < HF_DOF; ++r) {
+        /*@ loop unroll HF_MAX_GEN; */
         for (uint32_t j = 0; j < k; ++j) {
             a[r][j] = scale[r] > HF_R(0.0) ? a[r][j] / scale[r] : HF_R(0.0);
         }
     }
     uint32_t rank = 0;
+    /*@ loop unroll HF_MAX_GEN; */
     for (uint32_t col = 0; col < k && rank < HF_DOF; ++col) {
         uint32_t piv = rank;
+        /*@ loop unroll HF_DOF; */
         for (uint32_t r = rank + 1U; r < HF_DOF; ++r) {
             if (hf_fabs(a[r][col]) > hf_fabs(a[piv][col])) {
                 piv = r;
@@ -110,13 +117,16 @@ uint32_t hf_cfgmat_rank(const hf_cfgmat_t *self, hf_col_mask_t col_mask)
         if (hf_fabs(a[piv][col]) <= HF_R(1e-6)) {
             continue;
         }
+        /*@ loop unroll HF_MAX_GEN; */
         for (uint32_t j = 0; j < k; ++j) {
             const hf_real_t tmp = a[rank][j];
             a[rank][j] = a[piv][j];
             a[piv][j] = tmp;
         }
+        /*@ loop unroll HF_DOF; */
         for (uint32_t r = rank + 1U; r < HF_DOF; ++r) {
             const hf_real_t f = a[r][col] / a[rank][col];
+            /*@ loop unroll HF_MAX_GEN; */
             for (uint32_t j = col; j < k; ++j) {
                 a[r][j] -= f * a[rank][j];
             }

@@ -13,6 +13,8 @@
 #include "hf_linalg.h"
 #include "hf_walsh.h"
 
+#include <float.h>
+
 void eva_hf_ekf_step(void);
 void eva_hf_guid_step_dp(void);
 void eva_hf_guid_step_track(void);
@@ -152,17 +154,32 @@ void eva_hf_alloc_step_rov(void)
     alloc_run(&eva_rov);
 }
 
-void eva_hf_cfgmat(void)
+static void cfgmat_run(const hf_vessel_t *v)
 {
-    const hf_vessel_t *v = EVA_BOOL() ? &eva_tanker : &eva_rov;
     hf_cfgmat_t cm;
     if (hf_cfgmat_build(&cm, v) != HF_OK) {
         return;
     }
-    const hf_thr_mask_t m = (hf_thr_mask_t)Frama_C_unsigned_int_interval(0U, 0xFFFFFFFFU);
+    /* Every 32-bit thruster mask: the bits of the vessel's n thrusters, which select the
+     * columns, are split into their 2^n cases (each analysed on its own), the bits above them
+     * are any value. */
+    const uint32_t n = v->n_thrusters;
+    uint32_t low;
+    hf_thr_mask_t m;
+    low = Frama_C_unsigned_int_interval(0U, (1U << n) - 1U);
+    //@ split low;
+    m = (hf_thr_mask_t)((Frama_C_unsigned_int_interval(0U, 0xFFFFFFFFU >> n) << n) | low);
     g_i64[0] = hf_cfgmat_rank(&cm, hf_cfgmat_columns_of(&cm, m));
     g_i64[1] = hf_vessel_group_mask(v, Frama_C_interval(-100, 100));
     g_i64[2] = hf_vessel_find_id(v, Frama_C_interval(-100, 100));
+}
+
+/* eva-options eva_hf_cfgmat: -eva-interprocedural-splits */
+void eva_hf_cfgmat(void)
+{
+    /* each vessel on its own (a call per vessel, not a join of the two) */
+    cfgmat_run(&eva_tanker);
+    cfgmat_run(&eva_rov);
 }
 
 void eva_hf_linalg(void)
@@ -195,12 +212,17 @@ void eva_hf_linalg(void)
     hf_mat3_vec(&a, x, y);
 }
 
+/* eva-options eva_hf_fixed: -eva-interprocedural-splits */
 void eva_hf_fixed(void)
 {
     const q31_t a = (q31_t)Frama_C_interval(INT32_MIN, INT32_MAX);
     const q31_t b = (q31_t)Frama_C_interval(INT32_MIN, INT32_MAX);
-    const uint32_t s = Frama_C_unsigned_int_interval(0U, 31U);
+    uint32_t s;
     q31_t r;
+    s = Frama_C_unsigned_int_interval(0U, 31U);
+    /* each shift on its own: hf_q31_shl_sat bounds a by INT32_MAX >> s, a relation between a
+     * and s that intervals do not hold */
+    //@ split s;
     r = hf_q31_add_sat(a, b);
     r = hf_q31_sub_sat(a, b);
     r = hf_q31_neg_sat(a);
@@ -209,9 +231,9 @@ void eva_hf_fixed(void)
     r = hf_q31_shl_sat(a, s);
     r = hf_q31_shr_round(a, Frama_C_unsigned_int_interval(1U, 31U)); /* documented: s 1..31 */
     r = hf_q31_clamp(a, b < a ? b : a, a);
-    r = hf_q31_from_f64(Frama_C_double_interval(-1e300, 1e300));
-    r = hf_q31_from_f32(Frama_C_float_interval(-1e30f, 1e30f));
-    r = hf_q31_from_real(EVA_REAL(-1e30, 1e30));
+    r = hf_q31_from_f64(Frama_C_double_interval(-DBL_MAX, DBL_MAX)); /* any finite */
+    r = hf_q31_from_f32(Frama_C_float_interval(-FLT_MAX, FLT_MAX));
+    r = hf_q31_from_real(EVA_REAL(-FLT_MAX, FLT_MAX));
     g_f64[0] = hf_q31_to_f64(a);
     g_f64[1] = (double)hf_q31_to_real(a);
     const q15_t c = (q15_t)Frama_C_interval(INT16_MIN, INT16_MAX);
@@ -221,7 +243,7 @@ void eva_hf_fixed(void)
     q = hf_q15_sub_sat(c, e);
     q = hf_q15_mul(c, e);
     q = hf_q15_from_q31(a);
-    q = hf_q15_from_f64(Frama_C_double_interval(-1e300, 1e300));
+    q = hf_q15_from_f64(Frama_C_double_interval(-DBL_MAX, DBL_MAX));
     r = hf_q31_from_q15(c);
     g_f64[2] = hf_q15_to_f64(c);
     g_i64[3] = hf_asr64((int64_t)a * b, s);
