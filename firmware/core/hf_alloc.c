@@ -113,11 +113,50 @@ void hf_alloc_reset(hf_alloc_t *self)
         hf_minpower_reset(&self->u.mp);
     }
     hf_thrmap_reset(&self->map);
+    for (uint32_t i = 0; i < self->map.n_thr; ++i) {
+        (void)hf_thrmap_release_angle(&self->map, i); /* minimum power's reset released them */
+    }
     self->ready = self->all;
     self->have_ready = false;
     self->walsh_set_status = HF_OK;
     const hf_alloc_counters_t z = {0, 0, 0, 0, 0, 0, 0};
     self->err = z;
+}
+
+hf_status_t hf_alloc_set_fixed_angle(hf_alloc_t *self, uint32_t idx, hf_real_t angle_rad)
+{
+    if (self == NULL || !self->configured || idx >= self->map.n_thr ||
+        self->map.thr[idx].type != HF_THR_AZIMUTH) {
+        return HF_E_ARG;
+    }
+    if (self->method != HF_ALLOC_MINPOWER) {
+        return HF_E_CONFIG; /* Walsh layouts have fixed thrusters only */
+    }
+    if (!hf_isfinite(angle_rad)) {
+        return HF_E_RANGE;
+    }
+    const hf_real_t body = self->map.thr[idx].direction_rad + angle_rad;
+    const hf_status_t st = hf_minpower_set_fixed_angle(&self->u.mp, idx, body);
+    if (st != HF_OK) {
+        return st;
+    }
+    return hf_thrmap_set_fixed_angle(&self->map, idx, angle_rad);
+}
+
+hf_status_t hf_alloc_release_angle(hf_alloc_t *self, uint32_t idx)
+{
+    if (self == NULL || !self->configured || idx >= self->map.n_thr) {
+        return HF_E_ARG;
+    }
+    if (self->method == HF_ALLOC_MINPOWER) {
+        (void)hf_minpower_release_angle(&self->u.mp, idx);
+    }
+    return hf_thrmap_release_angle(&self->map, idx);
+}
+
+hf_thr_mask_t hf_alloc_fixed_mask(const hf_alloc_t *self)
+{
+    return (self != NULL && self->configured) ? self->map.fixed : 0U;
 }
 
 hf_alloc_status_t hf_alloc_status_of(uint32_t flags)

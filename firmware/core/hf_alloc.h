@@ -181,6 +181,22 @@ void hf_alloc_reset(hf_alloc_t *self);
 /// Cost: the method's (docs/alloc.md) plus the mapping, O(n_thrusters).
 void hf_alloc_step(hf_alloc_t *self, const hf_alloc_input_t *in, hf_alloc_output_t *out);
 
+/// Use azimuth idx (thruster index) at the fixed angle angle_rad (command frame, rad: the angle
+/// its drive reports, e.g. stuck there) from the next step on: minimum power allocates its thrust
+/// along direction_rad + angle_rad only, within [-max_rev_N, max_fwd_N]
+/// (hf_minpower_set_fixed_angle), and the mapping commands that signed thrust at that angle
+/// (hf_thrmap_set_fixed_angle). Until hf_alloc_release_angle or hf_alloc_reset. Returns HF_OK;
+/// HF_E_ARG (NULL, not configured, bad index, not an azimuth); HF_E_CONFIG when the method is
+/// Walsh (its layouts have fixed thrusters only: nothing to fix); HF_E_RANGE for a non-finite
+/// angle. Nothing changes on error.
+hf_status_t hf_alloc_set_fixed_angle(hf_alloc_t *self, uint32_t idx, hf_real_t angle_rad);
+
+/// Azimuth idx free again from the next step. HF_E_ARG for NULL, not configured or a bad index.
+hf_status_t hf_alloc_release_angle(hf_alloc_t *self, uint32_t idx);
+
+/// Thrusters used at a fixed angle (0 for NULL or not configured).
+hf_thr_mask_t hf_alloc_fixed_mask(const hf_alloc_t *self);
+
 /// The status a flag word summarises (the precedence of hf_alloc_status_t).
 hf_alloc_status_t hf_alloc_status_of(uint32_t flags);
 

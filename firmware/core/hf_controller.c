@@ -294,6 +294,28 @@ static int8_t shortfall_dir(hf_real_t demand, hf_real_t achieved, hf_real_t scal
     return 0;
 }
 
+hf_status_t hf_controller_set_fixed_angle(hf_controller_t *self, uint32_t idx, hf_real_t angle_rad)
+{
+    if (self == NULL || !self->configured) {
+        return HF_E_ARG;
+    }
+    const hf_status_t st = hf_alloc_set_fixed_angle(&self->alloc, idx, angle_rad);
+    if (st == HF_OK) {
+        hf_thrlim_set_fixed(&self->lim, hf_alloc_fixed_mask(&self->alloc));
+    }
+    return st;
+}
+
+hf_status_t hf_controller_release_angle(hf_controller_t *self, uint32_t idx)
+{
+    if (self == NULL || !self->configured) {
+        return HF_E_ARG;
+    }
+    const hf_status_t st = hf_alloc_release_angle(&self->alloc, idx);
+    hf_thrlim_set_fixed(&self->lim, hf_alloc_fixed_mask(&self->alloc));
+    return st;
+}
+
 /// Allocation of the horizontal demand over the ready thrusters and the thruster mapping
 /// (hf_alloc.h); then the controller's own shortfall test for the PID (sat_dir), which is not
 /// an allocator flag.

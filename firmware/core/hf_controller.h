@@ -212,6 +212,17 @@ hf_status_t hf_controller_init(hf_controller_t *self, const hf_vessel_t *vessel,
 /// Back to the state right after init: estimator, guidance, integrals and counters cleared.
 void hf_controller_reset(hf_controller_t *self);
 
+/// Use azimuth idx at the fixed angle angle_rad (command frame, rad; the angle its drive
+/// reports) from the next tick: a stuck azimuth stays in the allocation as a fixed-direction
+/// thruster with its thrust range (hf_alloc_set_fixed_angle), its commanded angle is that angle
+/// (no slew limit), its speed is still rate-limited. Until hf_controller_release_angle or
+/// hf_controller_reset. Errors of hf_alloc_set_fixed_angle (HF_E_CONFIG for a Walsh layout);
+/// HF_E_ARG when not configured. Nothing changes on error.
+hf_status_t hf_controller_set_fixed_angle(hf_controller_t *self, uint32_t idx, hf_real_t angle_rad);
+
+/// Azimuth idx free again from the next tick. HF_E_ARG on NULL, not configured, a bad index.
+hf_status_t hf_controller_release_angle(hf_controller_t *self, uint32_t idx);
+
 /// DP set point of the controlled point (earth frame x_m, y_m, psi_rad). HF_E_ARG on NULL or
 /// a non-finite value (the previous one is kept). Before the first estimate it is kept and
 /// applied when the estimator starts (the guidance starts from the estimated pose).

@@ -5,6 +5,8 @@
 /// (hf_minpower_internal.h). See hf_minpower.h and docs/minpower.md.
 #include "hf_minpower_internal.h"
 
+static void rebuild_T(hf_minpower_t *self);
+
 void hf_minpower_config_default(hf_minpower_config_t *cfg)
 {
     if (cfg == NULL) {
@@ -22,6 +24,32 @@ static bool limits_ok(hf_real_t max_fwd, hf_real_t max_rev)
 {
     return hf_isfinite(max_fwd) && hf_isfinite(max_rev) && max_fwd > HF_R(0.0) &&
            max_rev >= HF_R(0.0);
+}
+
+/* Geometry-only data of thruster i from its type, direction and rudder limits (init, and when a
+ * fixed angle is set or released). */
+static void thr_geometry(hf_minpower_t *self, uint32_t i)
+{
+    const hf_real_t d = self->dir[i];
+    self->cdir[i] = hf_cos(d);
+    self->sdir[i] = hf_sin(d);
+    self->cast[i][0] = self->cdir[i];
+    self->cast[i][1] = self->sdir[i];
+    self->cast[i][2] = (self->px[i] * self->sdir[i] - self->py[i] * self->cdir[i]) / self->l_ref;
+    self->tmin[i] = HF_R(0.0);
+    self->tmax[i] = HF_R(0.0);
+    if (self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER) {
+        const hf_real_t lim[2] = {self->amin[i], self->amax[i]};
+        for (uint32_t k = 0; k < 2U; ++k) {
+            self->rlim[i][k][0] = hf_cos(lim[k]);
+            self->rlim[i][k][1] = hf_sin(lim[k]);
+            self->blim[i][k][0] = hf_cos(d + lim[k]);
+            self->blim[i][k][1] = hf_sin(d + lim[k]);
+        }
+        /* |limit| < 90 deg (checked at init; 0 for a fixed angle): cos > 0. */
+        self->tmin[i] = self->rlim[i][0][1] / self->rlim[i][0][0];
+        self->tmax[i] = self->rlim[i][1][1] / self->rlim[i][1][0];
+    }
 }
 
 hf_status_t hf_minpower_init(hf_minpower_t *self, const hf_vessel_t *vessel,
@@ -97,36 +125,41 @@ hf_status_t hf_minpower_init(hf_minpower_t *self, const hf_vessel_t *vessel,
         self->coln[j][2] = self->T.t[2][j] / self->l_ref;
     }
     for (uint32_t i = 0; i < self->n_thr; ++i) {
-        const hf_real_t d = self->dir[i];
-        self->cdir[i] = hf_cos(d);
-        self->sdir[i] = hf_sin(d);
-        self->cast[i][0] = self->cdir[i];
-        self->cast[i][1] = self->sdir[i];
-        self->cast[i][2] =
-            (self->px[i] * self->sdir[i] - self->py[i] * self->cdir[i]) / self->l_ref;
-        self->tmin[i] = HF_R(0.0);
-        self->tmax[i] = HF_R(0.0);
-        if (self->type[i] == (uint8_t)HF_THR_MAIN_RUDDER) {
-            const hf_real_t lim[2] = {self->amin[i], self->amax[i]};
-            for (uint32_t k = 0; k < 2U; ++k) {
-                self->rlim[i][k][0] = hf_cos(lim[k]);
-                self->rlim[i][k][1] = hf_sin(lim[k]);
-                self->blim[i][k][0] = hf_cos(d + lim[k]);
-                self->blim[i][k][1] = hf_sin(d + lim[k]);
-            }
-            /* |limit| < 90 deg (checked above): cos > 0. */
-            self->tmin[i] = self->rlim[i][0][1] / self->rlim[i][0][0];
-            self->tmax[i] = self->rlim[i][1][1] / self->rlim[i][1][0];
-        }
+        self->type0[i] = self->type[i];
+        self->dir0[i] = self->dir[i];
+        self->amin0[i] = self->amin[i];
+        self->amax0[i] = self->amax[i];
+        thr_geometry(self, i);
     }
+    self->T0 = self->T;
+    self->fixed_mask = 0;
     hf_minpower_reset(self);
     return HF_OK;
+}
+
+/* Thruster i back to its own type, direction and limits (a fixed angle released). */
+static void restore_free(hf_minpower_t *self, uint32_t i)
+{
+    self->type[i] = self->type0[i];
+    self->dir[i] = self->dir0[i];
+    self->amin[i] = self->amin0[i];
+    self->amax[i] = self->amax0[i];
+    thr_geometry(self, i);
 }
 
 void hf_minpower_reset(hf_minpower_t *self)
 {
     if (self == NULL) {
         return;
+    }
+    for (uint32_t i = 0; i < self->n_thr && i < HF_MAX_THRUSTERS; ++i) {
+        if (((self->fixed_mask >> i) & 1U) != 0U) {
+            restore_free(self, i);
+        }
+    }
+    if (self->fixed_mask != 0U) {
+        self->fixed_mask = 0;
+        rebuild_T(self);
     }
     self->valid = false;
     self->ready = self->all_mask;
@@ -148,6 +181,111 @@ hf_status_t hf_minpower_set_limits(hf_minpower_t *self, uint32_t idx, hf_real_t 
     self->max_rev[idx] = max_rev_N;
     self->valid = false;
     return HF_OK;
+}
+
+/* The internal T from the vessel's (T0): a fixed-angle azimuth has one axial column along its
+ * stuck direction instead of its (fx, fy) pair; every other thruster its own columns. */
+static void rebuild_T(hf_minpower_t *self)
+{
+    uint32_t m = 0;
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        const uint32_t nc0 = self->T0.thr_ncol[i];
+        const uint32_t j0 = self->T0.thr_col[i];
+        self->T.thr_col[i] = (uint8_t)m;
+        self->T.thr_ncol[i] = (uint8_t)nc0;
+        if (nc0 == 0U) {
+            continue;
+        }
+        if (((self->fixed_mask >> i) & 1U) != 0U) {
+            const hf_real_t ca = self->cdir[i];
+            const hf_real_t sa = self->sdir[i];
+            self->T.t[0][m] = ca;
+            self->T.t[1][m] = sa;
+            self->T.t[2][m] = self->px[i] * sa - self->py[i] * ca;
+            self->T.col_thr[m] = (uint8_t)i;
+            self->T.col_kind[m] = (uint8_t)HF_COL_AXIAL;
+            self->T.thr_ncol[i] = 1U;
+            m += 1U;
+            continue;
+        }
+        for (uint32_t k = 0; k < nc0; ++k) {
+            for (uint32_t r = 0; r < HF_DOF; ++r) {
+                self->T.t[r][m] = self->T0.t[r][j0 + k];
+            }
+            self->T.col_thr[m] = self->T0.col_thr[j0 + k];
+            self->T.col_kind[m] = self->T0.col_kind[j0 + k];
+            m += 1U;
+        }
+    }
+    self->T.m = m;
+    for (uint32_t j = 0; j < m; ++j) {
+        self->coln[j][0] = self->T.t[0][j];
+        self->coln[j][1] = self->T.t[1][j];
+        self->coln[j][2] = self->T.t[2][j] / self->l_ref;
+    }
+    self->valid = false;
+}
+
+hf_status_t hf_minpower_set_fixed_angle(hf_minpower_t *self, uint32_t idx, hf_real_t body_angle_rad)
+{
+    if (self == NULL || idx >= self->n_thr || self->type0[idx] != (uint8_t)HF_THR_AZIMUTH ||
+        self->T0.thr_ncol[idx] != 2U) {
+        return HF_E_ARG;
+    }
+    if (!hf_isfinite(body_angle_rad)) {
+        return HF_E_RANGE;
+    }
+    const hf_real_t a = hf_wrap_pi(body_angle_rad);
+    if (((self->fixed_mask >> idx) & 1U) != 0U && self->dir[idx] == a) {
+        return HF_OK; /* unchanged: the factors stay */
+    }
+    /* A fixed thruster along the stuck direction: one axial column, [-max_rev, max_fwd]. */
+    self->type[idx] = (uint8_t)HF_THR_FIXED;
+    self->dir[idx] = a;
+    thr_geometry(self, idx);
+    self->fixed_mask |= (hf_mask_t)1U << idx;
+    rebuild_T(self);
+    return HF_OK;
+}
+
+hf_status_t hf_minpower_release_angle(hf_minpower_t *self, uint32_t idx)
+{
+    if (self == NULL || idx >= self->n_thr) {
+        return HF_E_ARG;
+    }
+    if (((self->fixed_mask >> idx) & 1U) == 0U) {
+        return HF_OK;
+    }
+    restore_free(self, idx);
+    self->fixed_mask &= ~((hf_mask_t)1U << idx);
+    rebuild_T(self);
+    return HF_OK;
+}
+
+/* A result of the internal T back in the vessel's column order (T0): a fixed azimuth's axial
+ * value t becomes its (fx, fy) = t (cos, sin) of its stuck direction. */
+static void expand_f(const hf_minpower_t *self, hf_real_t f[HF_MAX_GEN])
+{
+    hf_real_t g[HF_MAX_GEN] = {HF_R(0.0)};
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        const uint32_t nc0 = self->T0.thr_ncol[i];
+        const uint32_t j0 = self->T0.thr_col[i];
+        const uint32_t j = self->T.thr_col[i];
+        if (nc0 == 0U) {
+            continue;
+        }
+        if (((self->fixed_mask >> i) & 1U) != 0U) {
+            g[j0] = f[j] * self->cdir[i];
+            g[j0 + 1U] = f[j] * self->sdir[i];
+        } else {
+            for (uint32_t k = 0; k < nc0; ++k) {
+                g[j0 + k] = f[j + k];
+            }
+        }
+    }
+    for (uint32_t c = 0; c < HF_MAX_GEN; ++c) {
+        f[c] = g[c];
+    }
 }
 
 /* Rebuild W^-1, T W^-1 T^T and the closed-form gain W^-1 T^T (T W^-1 T^T)^-1 ([DP-tanker] eq. 23)
@@ -327,15 +465,15 @@ hf_real_t hf_minpower_cost(const hf_minpower_t *self, const hf_real_t f[HF_MAX_G
     if (self == NULL || f == NULL) {
         return cost;
     }
-    for (uint32_t j = 0; j < self->T.m; ++j) {
-        const hf_real_t q = f[j] / self->max_fwd[self->T.col_thr[j]];
+    for (uint32_t j = 0; j < self->T0.m; ++j) {
+        const hf_real_t q = f[j] / self->max_fwd[self->T0.col_thr[j]];
         cost += q * q;
     }
     return cost;
 }
 
-void hf_minpower_solve_eq(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
-                          hf_minpower_output_t *out)
+static void solve_eq_int(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
+                         hf_minpower_output_t *out)
 {
     if (self == NULL || out == NULL) {
         return;
@@ -370,8 +508,8 @@ void hf_minpower_solve_eq(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_m
     out->cost = cost;
 }
 
-void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
-                      hf_minpower_output_t *out)
+static void step_int(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
+                     hf_minpower_output_t *out)
 {
     if (self == NULL || out == NULL) {
         return;
@@ -563,5 +701,31 @@ void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_
     out->flags = flags;
     out->work = self->work_used;
     apply_T(self, out->f, out->tau_achieved);
-    out->cost = hf_minpower_cost(self, out->f);
+    out->cost = hf_mp_cost(self, out->f);
+}
+
+void hf_minpower_step(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
+                      hf_minpower_output_t *out)
+{
+    if (self == NULL || out == NULL) {
+        return;
+    }
+    step_int(self, tau, ready_mask, out);
+    if (self->fixed_mask != 0U) {
+        expand_f(self, out->f);
+        out->m = self->T0.m;
+    }
+}
+
+void hf_minpower_solve_eq(hf_minpower_t *self, const hf_real_t tau[HF_DOF], hf_mask_t ready_mask,
+                          hf_minpower_output_t *out)
+{
+    if (self == NULL || out == NULL) {
+        return;
+    }
+    solve_eq_int(self, tau, ready_mask, out);
+    if (self->fixed_mask != 0U) {
+        expand_f(self, out->f);
+        out->m = self->T0.m;
+    }
 }

@@ -190,6 +190,15 @@ typedef struct {
     hf_real_t l_ref;    ///< moment-arm scale, m (largest |x|, |y|, >= 1)
     hf_mask_t all_mask; ///< thrusters that have columns
     bool has_main;      ///< at least one main propeller with rudder
+    /* The vessel's own values, kept while a fixed angle replaces them
+     * (hf_minpower_set_fixed_angle): T above is the matrix the solvers use (a fixed azimuth: one
+     * axial column), T0 the vessel's, in whose column order every output is given. */
+    hf_cfgmat_t T0;
+    uint8_t type0[HF_MAX_THRUSTERS];
+    hf_real_t dir0[HF_MAX_THRUSTERS];
+    hf_real_t amin0[HF_MAX_THRUSTERS];
+    hf_real_t amax0[HF_MAX_THRUSTERS];
+    hf_mask_t fixed_mask; ///< azimuths used at a fixed angle
 
     /* Geometry-only data (init). */
     hf_real_t coln[HF_MAX_GEN][HF_DOF];       ///< normalised columns of T (moment row / l_ref)
@@ -259,6 +268,23 @@ void hf_minpower_reset(hf_minpower_t *self);
 /// max_rev_N < 0 or non-finite values (nothing changed then).
 hf_status_t hf_minpower_set_limits(hf_minpower_t *self, uint32_t idx, hf_real_t max_fwd_N,
                                    hf_real_t max_rev_N);
+
+/// Use azimuth idx (thruster index) as a fixed-direction thruster: its thrust along the body
+/// angle body_angle_rad (direction_rad + the azimuth angle it reports, rad; wrapped to
+/// [-pi, pi]) within [-max_rev_N, max_fwd_N], as a stuck azimuth still pushes along the angle it
+/// is stuck at (docs/minpower.md, "A stuck azimuth"). Internally it becomes a fixed thruster
+/// (one axial column of T along that angle, bounds [-max_rev, max_fwd], weight 1 / max_fwd^2);
+/// the outputs stay in the vessel's column order (its (fx, fy) = t (cos, sin) of the angle).
+/// Takes effect on the next step (factors rebuilt once; setting the same angle again costs
+/// nothing).
+/// Returns HF_E_ARG for NULL, a bad index or a thruster that is not an azimuth, HF_E_RANGE for
+/// a non-finite angle (nothing changed then). hf_minpower_reset releases every fixed angle.
+hf_status_t hf_minpower_set_fixed_angle(hf_minpower_t *self, uint32_t idx,
+                                        hf_real_t body_angle_rad);
+
+/// Release a fixed angle (hf_minpower_set_fixed_angle): azimuth idx is free again from the next
+/// step. HF_OK also when it was not fixed; HF_E_ARG for NULL or a bad index.
+hf_status_t hf_minpower_release_angle(hf_minpower_t *self, uint32_t idx);
 
 /// Allocate tau = [X N, Y N, N N m] (body frame) over the thrusters in ready_mask (bit i =
 /// thruster index i; bits of vertical or absent thrusters are ignored). Failed thrusters get

@@ -504,12 +504,12 @@ static bool main_astern(const hf_minpower_t *self, const hf_real_t f[HF_MAX_GEN]
 static void polish(hf_minpower_t *self, const hf_real_t tau_n[HF_DOF], uint32_t *flags,
                    uint32_t *iters)
 {
-    const hf_real_t cost_as = hf_minpower_cost(self, self->pass_f);
+    const hf_real_t cost_as = hf_mp_cost(self, self->pass_f);
     const bool astern = main_astern(self, self->pass_f);
     copy_f(self->save_f, self->pass_f, self->T.m);
     uint32_t nf = 0;
     if (hf_mp_dual_newton(self, tau_n, astern, self->y_as, &nf, iters) &&
-        compose_and_check(self, tau_n) && hf_minpower_cost(self, self->pass_f) <= cost_as) {
+        compose_and_check(self, tau_n) && hf_mp_cost(self, self->pass_f) <= cost_as) {
         *flags = (*flags & ~(HF_MP_FLAG_SATURATED | HF_MP_FLAG_RUDDER_LIMIT)) | nf;
         return;
     }

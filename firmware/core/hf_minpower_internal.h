@@ -122,6 +122,17 @@ static inline void apply_T(const hf_minpower_t *self, const hf_real_t f[HF_MAX_G
     }
 }
 
+/* f^T W f of a result in the internal column order (T; hf_minpower_cost takes T0's). */
+static inline hf_real_t hf_mp_cost(const hf_minpower_t *self, const hf_real_t f[HF_MAX_GEN])
+{
+    hf_real_t cost = HF_R(0.0);
+    for (uint32_t j = 0; j < self->T.m; ++j) {
+        const hf_real_t q = f[j] / self->max_fwd[self->T.col_thr[j]];
+        cost += q * q;
+    }
+    return cost;
+}
+
 static inline void copy_f(hf_real_t dst[HF_MAX_GEN], const hf_real_t src[HF_MAX_GEN], uint32_t m)
 {
     for (uint32_t j = 0; j < m; ++j) {

@@ -46,8 +46,59 @@ hf_status_t hf_thrmap_init(hf_thrmap_t *self, const hf_vessel_t *vessel)
         self->thr[i] = vessel->thr[i];
     }
     self->n_thr = vessel->n_thrusters;
+    self->fixed = 0;
+    for (uint32_t i = 0; i < HF_MAX_THRUSTERS; ++i) {
+        self->fixed_angle_rad[i] = HF_R(0.0);
+    }
     hf_thrmap_reset(self);
     return HF_OK;
+}
+
+hf_status_t hf_thrmap_set_fixed_angle(hf_thrmap_t *self, uint32_t idx, hf_real_t angle_rad)
+{
+    if (self == NULL || idx >= self->n_thr || self->thr[idx].type != HF_THR_AZIMUTH) {
+        return HF_E_ARG;
+    }
+    if (!hf_isfinite(angle_rad)) {
+        return HF_E_RANGE;
+    }
+    self->fixed_angle_rad[idx] = angle_rad;
+    self->fixed |= (hf_thr_mask_t)1U << idx;
+    return HF_OK;
+}
+
+hf_status_t hf_thrmap_release_angle(hf_thrmap_t *self, uint32_t idx)
+{
+    if (self == NULL || idx >= self->n_thr) {
+        return HF_E_ARG;
+    }
+    self->fixed &= ~((hf_thr_mask_t)1U << idx);
+    return HF_OK;
+}
+
+/* A fixed-angle azimuth: the thrust is the component of (fx, fy) along the angle it is at,
+ * signed, within [-max_rev, max_fwd]; the angle is that angle (the allocator put f on that line).
+ */
+static void map_fixed(const hf_thruster_cfg_t *cfg, hf_real_t fx, hf_real_t fy, hf_real_t a,
+                      hf_thr_cmd_t *cmd)
+{
+    cmd->flags = 0;
+    if (!hf_isfinite(fx) || !hf_isfinite(fy)) {
+        cmd->thrust_N = HF_R(0.0);
+        cmd->speed_rps = HF_R(0.0);
+        cmd->angle_rad = a;
+        cmd->flags = HF_TM_FLAG_BAD_INPUT;
+        return;
+    }
+    const hf_real_t b = cfg->direction_rad + a;
+    const hf_real_t t = fx * hf_cos(b) + fy * hf_sin(b);
+    const hf_real_t c = hf_clamp(t, -cfg->max_rev_N, cfg->max_fwd_N);
+    if (c != t) {
+        cmd->flags |= HF_TM_FLAG_CLAMPED;
+    }
+    cmd->thrust_N = c;
+    cmd->angle_rad = a;
+    cmd->speed_rps = hf_thrmap_speed_rps(c, cfg->k_thrust_N_s2);
 }
 
 void hf_thrmap_reset(hf_thrmap_t *self)
@@ -245,6 +296,10 @@ void hf_thrmap_step(hf_thrmap_t *self, const hf_real_t f[HF_MAX_GEN],
             cmd->angle_rad = HF_R(0.0);
             cmd->speed_rps = HF_R(0.0);
             cmd->flags = HF_TM_FLAG_OFF;
+        } else if (((self->fixed >> i) & 1U) != 0U) {
+            const uint32_t j = self->T.thr_col[i];
+            map_fixed(&self->thr[i], f != NULL ? f[j] : (hf_real_t)NAN,
+                      f != NULL ? f[j + 1U] : HF_R(0.0), self->fixed_angle_rad[i], cmd);
         } else if (f == NULL) {
             hf_thrmap_one(&self->thr[i], (hf_real_t)NAN, HF_R(0.0), now, cmd);
         } else {
@@ -316,6 +371,14 @@ void hf_thrlim_reset(hf_thrlim_t *self)
         }
     }
     self->limited = 0;
+    self->fixed = 0;
+}
+
+void hf_thrlim_set_fixed(hf_thrlim_t *self, hf_thr_mask_t fixed)
+{
+    if (self != NULL) {
+        self->fixed = fixed;
+    }
 }
 
 void hf_thrlim_step(hf_thrlim_t *self, hf_thr_mask_t ready, hf_thrmap_output_t *out)
@@ -342,7 +405,10 @@ void hf_thrlim_step(hf_thrlim_t *self, hf_thr_mask_t ready, hf_thrmap_output_t *
         bool lim = false;
         /* Angle: at most da_max from the previous command. */
         hf_real_t angle = HF_R(0.0);
-        if (rot) {
+        if (rot && ((self->fixed >> i) & 1U) != 0U) {
+            /* A fixed angle is where the drive is: not a slew to limit. */
+            angle = hf_isfinite(cmd->angle_rad) ? cmd->angle_rad : a_prev;
+        } else if (rot) {
             const hf_real_t want = hf_isfinite(cmd->angle_rad) ? cmd->angle_rad : a_prev;
             const bool full = cfg->type == HF_THR_AZIMUTH &&
                               cfg->angle_max_rad - cfg->angle_min_rad >= TM_FULL_ROTATION;

@@ -74,6 +74,8 @@ typedef struct {
     uint32_t n_thr;
     hf_thruster_cfg_t thr[HF_MAX_THRUSTERS]; ///< copy of the thruster configuration
     hf_thrmap_counters_t err;
+    hf_thr_mask_t fixed;                         ///< azimuths used at a fixed angle
+    hf_real_t fixed_angle_rad[HF_MAX_THRUSTERS]; ///< their angle (command frame), rad
 } hf_thrmap_t;
 
 /// Initialise from the vessel. Returns HF_E_ARG on NULL, HF_E_RANGE when a thruster has
@@ -81,8 +83,17 @@ typedef struct {
 /// angle_max_rad; errors of hf_cfgmat_build. Cost O(n_thrusters).
 hf_status_t hf_thrmap_init(hf_thrmap_t *self, const hf_vessel_t *vessel);
 
-/// Clear the counters.
+/// Clear the counters (fixed angles stay: hf_thrmap_release_angle).
 void hf_thrmap_reset(hf_thrmap_t *self);
+
+/// Map azimuth idx at the fixed angle angle_rad (command frame, finite) from now on: thrust =
+/// the component of its (fx, fy) along direction_rad + angle_rad, signed, clamped into
+/// [-max_rev_N, max_fwd_N]; angle = angle_rad (a stuck azimuth, docs/minpower.md). HF_E_ARG for
+/// NULL, a bad index or a thruster that is not an azimuth, HF_E_RANGE for a non-finite angle.
+hf_status_t hf_thrmap_set_fixed_angle(hf_thrmap_t *self, uint32_t idx, hf_real_t angle_rad);
+
+/// Map azimuth idx freely again. HF_E_ARG for NULL or a bad index.
+hf_status_t hf_thrmap_release_angle(hf_thrmap_t *self, uint32_t idx);
 
 /// Map generalised thrusts f (N, hf_cfgmat_t column order, T.m entries) to commands.
 /// angle_now_rad[i]: the current (measured or last commanded) angle of thruster i in its command
@@ -113,7 +124,8 @@ typedef struct {
     hf_real_t da_max_rad[HF_MAX_THRUSTERS];     ///< angle_rate_rad_s * dt, rad per tick
     hf_real_t prev_speed_rps[HF_MAX_THRUSTERS]; ///< previous commanded shaft speed, rev/s
     hf_real_t prev_angle_rad[HF_MAX_THRUSTERS]; ///< previous commanded angle, rad
-    uint32_t limited; ///< thruster-ticks held back by a rate limit (cleared by reset)
+    uint32_t limited;    ///< thruster-ticks held back by a rate limit (cleared by reset)
+    hf_thr_mask_t fixed; ///< azimuths at a fixed angle: their angle is not rate-limited
 } hf_thrlim_t;
 
 /// Initialise from the vessel and the tick period dt_s. HF_E_ARG on NULL, more than
@@ -123,8 +135,13 @@ typedef struct {
 hf_status_t hf_thrlim_init(hf_thrlim_t *self, const hf_vessel_t *vessel, hf_real_t dt_s);
 
 /// Previous commands to zero speed at angle 0 (clamped into each thruster's angle range);
-/// the counter cleared.
+/// the counter and the fixed mask cleared.
 void hf_thrlim_reset(hf_thrlim_t *self);
+
+/// Azimuths used at a fixed angle (bit i = thruster i): their commanded angle is the angle
+/// they are stuck at, passed through without the slew limit (their speed is still limited).
+/// NULL: no-op.
+void hf_thrlim_set_fixed(hf_thrlim_t *self, hf_thr_mask_t fixed);
 
 /// Limit the commands of out in place (out->n must equal the configured thruster count, else
 /// nothing is done) and remember them. ready: thruster mask; a thruster not ready gets zero
