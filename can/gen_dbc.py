@@ -1,13 +1,18 @@
 #!/usr/bin/env python3
-"""Write can/holdfast.dbc, the holdfast thruster CAN protocol (docs/can.md).
+"""Write can/holdfast.dbc, the holdfast thruster CAN protocol (docs/can.md), and
+can/holdfast_fd.dbc, the same frames carried as CAN FD frames (the `--can-fd` option).
 
 The DBC is the contract (like lcm_types/*.lcm): the C codec (can/hf_can_codec.{h,c}) is checked
 against it by tests/can. This script only exists because the DBC repeats three per-thruster frames
 16 times; edit the tables below, run it, commit both. tests/can checks that the committed DBC is
 what this script writes.
 
-    python3 can/gen_dbc.py            # rewrite can/holdfast.dbc
-    python3 can/gen_dbc.py --check    # exit 1 if can/holdfast.dbc differs
+    python3 can/gen_dbc.py            # rewrite can/holdfast.dbc and can/holdfast_fd.dbc
+    python3 can/gen_dbc.py --check    # exit 1 if either differs
+
+holdfast_fd.dbc has exactly the messages, identifiers, 8-byte layout, signals, Counter and CRC
+of holdfast.dbc; only its attributes differ: BusType "CAN FD", and per message VFrameFormat
+StandardCAN_FD (Vector's value 14, which cantools reads as Message.is_fd) and CANFD_BRS 1.
 """
 import os
 import sys
@@ -122,9 +127,13 @@ def sg(sig, receiver, mux=""):
             f'[{fmt(lo)}|{fmt(hi)}] "{unit}" {receiver}\n')
 
 
-def main():
-    here = os.path.dirname(os.path.abspath(__file__))
-    path = os.path.join(here, "holdfast.dbc")
+# Vector's VFrameFormat enumeration (the values tools such as CANdb++ and cantools expect).
+VFRAME_FORMATS = ["StandardCAN", "ExtendedCAN", "reserved", "J1939PG"] + ["reserved"] * 10 + \
+    ["StandardCAN_FD", "ExtendedCAN_FD"]
+
+
+def dbc_text(fd):
+    """The DBC: classic CAN (fd False) or the same frames as CAN FD frames (fd True)."""
     out = []
     cms = []
     vals = []
@@ -161,27 +170,59 @@ def main():
             if s[9]:
                 ch = " ".join(f'{k} "{v}"' for k, v in sorted(s[9].items(), reverse=True))
                 vals.append(f"VAL_ {can_id} {s[0]} {ch} ;\n")
-    out.append('\nCM_ "holdfast thruster CAN protocol (docs/can.md). Classic CAN, 11-bit '
+    bus = ("CAN FD (option --can-fd): the frames of holdfast.dbc, same identifiers, 8-byte "
+           "layout, Counter and CRC, sent as CAN FD frames with bit-rate switch"
+           if fd else "Classic CAN")
+    out.append('\nCM_ "holdfast thruster CAN protocol (docs/can.md). ' + bus + ', 11-bit '
                'identifiers, 8-byte frames, Intel byte order. Every frame carries a 4-bit rolling '
                'Counter (bits 52..55) and a CRC-8/SAE-J1850 (byte 7) over the data ID and bytes '
                '0..6. Physical signals with a NaN meaning reserve raw all-ones as Invalid.";\n')
     out.extend(cms)
+    if fd:
+        out.append('BA_DEF_ "BusType" STRING ;\n')
+        out.append('BA_DEF_ BO_ "VFrameFormat" ENUM ' +
+                   ",".join(f'"{v}"' for v in VFRAME_FORMATS) + ';\n')
+        out.append('BA_DEF_ BO_ "CANFD_BRS" ENUM "0","1";\n')
     out.append('BA_DEF_ BO_ "GenMsgCycleTime" INT 0 65535;\n')
+    if fd:
+        out.append('BA_DEF_DEF_ "BusType" "CAN FD";\n')
+        out.append('BA_DEF_DEF_ "VFrameFormat" "StandardCAN_FD";\n')
+        out.append('BA_DEF_DEF_ "CANFD_BRS" "1";\n')
     out.append('BA_DEF_DEF_ "GenMsgCycleTime" 0;\n')
+    if fd:
+        out.append('BA_ "BusType" "CAN FD";\n')
     out.extend(bas)
+    if fd:
+        fdf = VFRAME_FORMATS.index("StandardCAN_FD")
+        for can_id, *_ in msgs:
+            out.append(f'BA_ "VFrameFormat" BO_ {can_id} {fdf};\n')
+            out.append(f'BA_ "CANFD_BRS" BO_ {can_id} 1;\n')
     out.extend(vals)
-    text = "".join(out)
-    if "--check" in sys.argv[1:]:
-        with open(path, encoding="ascii") as f:
-            if f.read() != text:
+    return "".join(out), len(msgs)
+
+
+def main():
+    here = os.path.dirname(os.path.abspath(__file__))
+    rc = 0
+    for name, fd in (("holdfast.dbc", False), ("holdfast_fd.dbc", True)):
+        path = os.path.join(here, name)
+        text, n = dbc_text(fd)
+        if "--check" in sys.argv[1:]:
+            try:
+                with open(path, encoding="ascii") as f:
+                    same = f.read() == text
+            except OSError:
+                same = False
+            if not same:
                 print(f"{path} differs from what can/gen_dbc.py writes; run it and commit")
-                return 1
-        print(f"{path}: up to date")
-        return 0
-    with open(path, "w", encoding="ascii") as f:
-        f.write(text)
-    print(f"wrote {path}: {len(msgs)} messages")
-    return 0
+                rc = 1
+            else:
+                print(f"{path}: up to date")
+            continue
+        with open(path, "w", encoding="ascii") as f:
+            f.write(text)
+        print(f"wrote {path}: {n} messages")
+    return rc
 
 
 if __name__ == "__main__":

@@ -21,6 +21,9 @@
 #ifndef SCM_TIMESTAMPING
 #define SCM_TIMESTAMPING SO_TIMESTAMPING
 #endif
+#ifndef CANFD_FDF
+#define CANFD_FDF 0x04 /* linux/can.h of Linux 5.14+; ignored by older kernels */
+#endif
 
 /* ---- the real syscalls ------------------------------------------------------------------- */
 
@@ -107,7 +110,15 @@ static int open_fd(hf_can_socket_t *self)
         return errno != 0 ? errno : EIO;
     }
     int err = 0;
-    if (!self->rx) {
+    if (self->fd_frames) {
+        int on = 1;
+        if (o->setsockopt(o->ctx, fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on) != 0) {
+            err = errno != 0 ? errno : EIO;
+        }
+    }
+    if (err != 0) {
+        /* no FD in this kernel: reported by the open */
+    } else if (!self->rx) {
         /* no filter: receive nothing (the receive queue of a write-only socket never fills) */
         if (o->setsockopt(o->ctx, fd, SOL_CAN_RAW, CAN_RAW_FILTER, NULL, 0) != 0) {
             err = errno != 0 ? errno : EIO;
@@ -191,6 +202,8 @@ hf_can_sock_status_t hf_can_socket_open(hf_can_socket_t *self, const hf_can_sock
         self->want_timestamps = cfg->timestamps;
     }
     self->retry_us = cfg->retry_us;
+    self->fd_frames = cfg->fd;
+    self->brs = cfg->fd && cfg->brs;
     errno = 0;
     int err = open_fd(self);
     if (err != 0) {
@@ -211,14 +224,21 @@ hf_can_sock_status_t hf_can_socket_send(hf_can_socket_t *self, const hf_can_fram
         inc(&self->counters.tx_down);
         return HF_CAN_SOCK_DOWN;
     }
-    struct can_frame cf;
+    /* struct can_frame and struct canfd_frame share their first 16 bytes (id, length, flags /
+       padding, data[0..7]): one canfd_frame, written whole as either size */
+    struct canfd_frame cf;
     memset(&cf, 0, sizeof cf);
     cf.can_id = frame->id;
-    cf.can_dlc = frame->len;
+    cf.len = frame->len;
     memcpy(cf.data, frame->data, frame->len);
+    size_t mtu = CAN_MTU;
+    if (self->fd_frames) {
+        cf.flags = (uint8_t)(CANFD_FDF | (self->brs ? CANFD_BRS : 0));
+        mtu = CANFD_MTU;
+    }
     errno = 0;
-    ssize_t n = self->ops.write(self->ops.ctx, self->fd, &cf, sizeof cf);
-    if (n == (ssize_t)sizeof cf) {
+    ssize_t n = self->ops.write(self->ops.ctx, self->fd, &cf, mtu);
+    if (n == (ssize_t)mtu) {
         inc(&self->counters.tx_frames);
         return HF_CAN_SOCK_OK;
     }
@@ -321,11 +341,11 @@ hf_can_sock_status_t hf_can_socket_recv(hf_can_socket_t *self, hf_can_frame_t *f
     if (!self->up) {
         return HF_CAN_SOCK_DOWN;
     }
-    struct can_frame cf;
-    memset(&cf, 0, sizeof cf);
+    struct canfd_frame fdf; /* a classic frame is its first CAN_MTU bytes */
+    memset(&fdf, 0, sizeof fdf);
     struct iovec iov;
-    iov.iov_base = &cf;
-    iov.iov_len = sizeof cf;
+    iov.iov_base = &fdf;
+    iov.iov_len = self->fd_frames ? CANFD_MTU : CAN_MTU;
     union {
         struct cmsghdr align;
         char buf[CMSG_SPACE(3 * sizeof(struct timespec)) + CMSG_SPACE(sizeof(struct timeval))];
@@ -352,10 +372,19 @@ hf_can_sock_status_t hf_can_socket_recv(hf_can_socket_t *self, hf_can_frame_t *f
         self->last_errno = e;
         return HF_CAN_SOCK_EIO;
     }
-    if (n != (ssize_t)sizeof cf || (msg.msg_flags & MSG_TRUNC) != 0 || cf.can_dlc > 8u) {
+    const bool is_fd = self->fd_frames && n == (ssize_t)CANFD_MTU;
+    if ((n != (ssize_t)CAN_MTU && !is_fd) || (msg.msg_flags & MSG_TRUNC) != 0 ||
+        (!is_fd && fdf.len > CAN_MAX_DLEN) || fdf.len > CANFD_MAX_DLEN) {
         inc(&self->counters.rx_short);
         return HF_CAN_SOCK_SHORT;
     }
+    if (fdf.len > 8u) {
+        inc(&self->counters.rx_long); /* an FD frame no holdfast frame is */
+        return HF_CAN_SOCK_SHORT;
+    }
+    struct can_frame cf;
+    memcpy(&cf, &fdf, sizeof cf);
+    self->last_rx_fd = is_fd;
     frame->id = cf.can_id & ~(canid_t)CAN_ERR_FLAG;
     frame->len = cf.can_dlc;
     memset(frame->data, 0, sizeof frame->data);
@@ -369,6 +398,9 @@ hf_can_sock_status_t hf_can_socket_recv(hf_can_socket_t *self, hf_can_frame_t *f
         return HF_CAN_SOCK_ERRFRAME;
     }
     inc(&self->counters.rx_frames);
+    if (is_fd) {
+        inc(&self->counters.rx_fd);
+    }
     self->bus_off = false;
     return HF_CAN_SOCK_OK;
 }

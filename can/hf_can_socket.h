@@ -22,7 +22,14 @@
 /// The syscalls go through an ops table (hf_can_ops_t): hf_can_ops_linux() is the real one;
 /// tests pass a fake (this is how ENOBUFS, short writes, error frames, bus-off and ENETDOWN are
 /// tested on a host without AF_CAN). No heap, no stdio, no thread; C99 + POSIX, Linux only.
-/// Classic CAN only (struct can_frame, 8-byte payload); CAN FD is not supported here.
+///
+/// Classic CAN by default (struct can_frame, CAN_MTU = 16 bytes per write and read). CAN FD as
+/// an option (cfg.fd, docs/can.md "CAN FD"): CAN_RAW_FD_FRAMES is set on the socket, every
+/// frame is sent as a struct canfd_frame (CANFD_MTU = 72 bytes, one write, checked whole) with
+/// CANFD_FDF and, with cfg.brs, CANFD_BRS (bit-rate switch) in its flags, the same 8-byte
+/// payload; a read returns CAN_MTU (a classic frame, accepted too: an FD node receives both) or
+/// CANFD_MTU bytes. The interface must carry FD frames (MTU 72: `ip link set can0 mtu 72` on
+/// vcan, `type can ... fd on` on a real controller), else every write fails with EINVAL.
 #ifndef HF_CAN_SOCKET_H
 #define HF_CAN_SOCKET_H
 
@@ -69,7 +76,8 @@ typedef enum {
     HF_CAN_SOCK_ERRFRAME = 2, ///< recv: an error frame (counted; *frame holds it, id with
                               ///< CAN_ERR_FLAG); call recv again for the next frame
     HF_CAN_SOCK_DROPPED = -1, ///< send: queue full (ENOBUFS / EAGAIN), the frame is dropped
-    HF_CAN_SOCK_SHORT = -2,   ///< send: fewer bytes written than a frame; recv: short read
+    HF_CAN_SOCK_SHORT = -2,   ///< send: fewer bytes written than a frame; recv: short read,
+                              ///< or an FD frame of more than 8 bytes (no holdfast frame is)
     HF_CAN_SOCK_DOWN = -3,    ///< interface down (now or earlier): socket closed, to reopen
     HF_CAN_SOCK_EIO = -4,     ///< any other errno (kept in last_errno)
     HF_CAN_SOCK_EARG = -5     ///< bad argument / configuration, a frame len > 8 or id > 0x7FF
@@ -83,7 +91,10 @@ typedef struct {
     uint32_t tx_down;        ///< frames not sent because the interface was down
     uint32_t tx_errors;      ///< writes failing with any other errno
     uint32_t rx_frames;      ///< data frames received
-    uint32_t rx_short;       ///< reads that were not one whole struct can_frame
+    uint32_t rx_short;       ///< reads that were not one whole struct can_frame (or, FD,
+                             ///< struct canfd_frame)
+    uint32_t rx_fd;          ///< data frames received as CAN FD frames (cfg.fd only)
+    uint32_t rx_long;        ///< FD frames refused for a payload above 8 bytes (cfg.fd only)
     uint32_t rx_errors;      ///< reads failing with an errno other than EAGAIN / down
     uint32_t err_frames;     ///< error frames received (every class below counts in these)
     uint32_t err_bus_off;    ///< CAN_ERR_BUSOFF: the controller went bus-off
@@ -111,6 +122,8 @@ typedef struct {
     bool timestamps;     ///< rx: ask for receive timestamps (a failure only clears this)
     int64_t retry_us;    ///< hf_can_socket_maintain(): reopen attempts at least this far
                          ///< apart, microseconds, >= 0 (0: at every call)
+    bool fd;             ///< CAN FD frames (see the file comment); false: classic CAN
+    bool brs;            ///< fd: set CANFD_BRS (the data phase at the data bit rate)
 } hf_can_socket_config_t;
 
 /// One socket. Caller-owned; read the counters and flags, change nothing.
@@ -122,6 +135,10 @@ typedef struct {
     uint32_t n_ids;                      ///< filter length
     bool want_timestamps;                ///< cfg.timestamps
     int64_t retry_us;                    ///< cfg.retry_us
+    bool fd_frames;                      ///< cfg.fd: CAN FD frames
+    bool brs;                            ///< cfg.brs (with fd_frames)
+    bool last_rx_fd;                     ///< the last frame hf_can_socket_recv returned was
+                                         ///< an FD frame
     int fd;                              ///< -1 while down / closed
     bool open;                           ///< between a successful open and close
     bool up;                             ///< fd valid (false after a down, until reopened)
@@ -145,11 +162,14 @@ hf_can_sock_status_t hf_can_socket_open(hf_can_socket_t *self, const hf_can_sock
                                         const hf_can_ops_t *ops);
 
 /// Send one frame (id 0..0x7FF, len 0..8): exactly one non-blocking write() of a struct
-/// can_frame, or none while down. HF_CAN_SOCK_OK, _DROPPED, _SHORT, _DOWN, _EIO, _EARG; every
-/// outcome but _EARG counted.
+/// can_frame (CAN_MTU bytes), with cfg.fd of a struct canfd_frame (CANFD_MTU bytes), or none
+/// while down; HF_CAN_SOCK_OK only when the write took the whole struct. HF_CAN_SOCK_OK,
+/// _DROPPED, _SHORT, _DOWN, _EIO (an interface without FD: EINVAL), _EARG; every outcome but
+/// _EARG counted.
 hf_can_sock_status_t hf_can_socket_send(hf_can_socket_t *self, const hf_can_frame_t *frame);
 
-/// Receive one frame without waiting: HF_CAN_SOCK_OK (a data frame in *frame, its identifier
+/// Receive one frame without waiting (with cfg.fd a read of CAN_MTU or CANFD_MTU bytes; which
+/// one in self->last_rx_fd): HF_CAN_SOCK_OK (a data frame in *frame, its identifier
 /// without flag bits; an extended or RTR frame is returned with CAN_EFF_FLAG / CAN_RTR_FLAG set in
 /// id, which the codec refuses), HF_CAN_SOCK_ERRFRAME (counted, classified), HF_CAN_SOCK_EMPTY,
 /// _SHORT, _DOWN, _EIO. rx_time_ns (may be NULL): the socket's receive time, CLOCK_REALTIME,

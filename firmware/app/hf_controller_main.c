@@ -57,6 +57,7 @@ typedef struct {
     const char *can_iface; ///< NULL = no CAN
     long can_timeout_ms;   ///< drive feedback timeout
     bool can_latency;      ///< measure tick-to-wire latency
+    bool can_fd;           ///< CAN FD frames (with bit-rate switch)
 } options_t;
 
 static volatile sig_atomic_t g_stop = 0;
@@ -69,7 +70,8 @@ static void on_signal(int sig)
 static const char k_usage[] =
     "usage: hf-controller --vessel FILE [--lockstep | --rate-hz F] [--lcm-url URL]\n"
     "                     [--duration S] [--status-every N] [--quiet]\n"
-    "                     [--can IFACE [--can-timeout-ms N] [--can-latency]] [--help]\n"
+    "                     [--can IFACE [--can-timeout-ms N] [--can-latency] [--can-fd]]\n"
+    "                     [--help]\n"
     "  --vessel FILE     vessel file (config/vessels/*.toml, docs/vessel-file.md)\n"
     "  --lockstep        one tick per HF_MEAS, answered with its seq (hf-plant --lockstep);\n"
     "                    the tick period is the measurements' sim-time spacing\n"
@@ -88,6 +90,8 @@ static const char k_usage[] =
     "                    lockstep) is reported failed and allocated away (default 500)\n"
     "  --can-latency     also receive the own command frames with socket timestamps and\n"
     "                    report the tick-to-wire latency in the summary\n"
+    "  --can-fd          CAN FD frames (the same 8-byte frames, bit-rate switch on; the\n"
+    "                    interface needs MTU 72) instead of classic CAN; the drives too\n"
     "exit status: 0 ok (also after SIGINT/SIGTERM), 1 bad vessel file or set-up error\n"
     "(also: the CAN interface cannot be opened), 2 usage error. Behaviour and limits:\n"
     "docs/controller.md, CAN: docs/can.md\n";
@@ -138,6 +142,10 @@ static int parse_cli(int argc, char **argv, options_t *o)
         }
         if (strcmp(a, "--can-latency") == 0) {
             o->can_latency = true;
+            continue;
+        }
+        if (strcmp(a, "--can-fd") == 0) {
+            o->can_fd = true;
             continue;
         }
         bool *seen = NULL;
@@ -220,8 +228,8 @@ static int parse_cli(int argc, char **argv, options_t *o)
     if (!seen_vessel) {
         return usage_error("%s", "--vessel FILE is required");
     }
-    if ((seen_can_to || o->can_latency) && !seen_can) {
-        return usage_error("%s", "--can-timeout-ms and --can-latency need --can IFACE");
+    if ((seen_can_to || o->can_latency || o->can_fd) && !seen_can) {
+        return usage_error("%s", "--can-timeout-ms, --can-latency and --can-fd need --can IFACE");
     }
     return 0;
 }
@@ -434,18 +442,21 @@ static void print_summary(const options_t *o, const char *vessel_name, double ru
         const hf_can_link_counters_t *k = &g_can.count;
         const hf_can_socket_counters_t *t = &g_can.tx.counters, *r = &g_can.rx.counters;
         (void)fprintf(
-            f, "  can               %s, drive timeout %.0f ms; HF_THR_FB on LCM ignored %u\n",
-            o->can_iface, (double)g_can.cfg.timeout_us * 1e-3, g_lcm_fb_ignored);
+            f, "  can               %s, %s, drive timeout %.0f ms; HF_THR_FB on LCM ignored %u\n",
+            o->can_iface, g_can.cfg.fd ? "CAN FD (BRS)" : "classic CAN",
+            (double)g_can.cfg.timeout_us * 1e-3, g_lcm_fb_ignored);
         (void)fprintf(f,
                       "  can tx            frames %u (commands %u, heartbeats %u); dropped %u "
                       "(queue full), short %u, down %u, errors %u; invalid set points %u\n",
                       t->tx_frames, k->tx_cmd, k->tx_heartbeat, t->tx_dropped, t->tx_short,
                       t->tx_down, t->tx_errors, k->tx_invalid);
         (void)fprintf(f,
-                      "  can rx            frames %u, feedback %u, status %u; refused bad crc "
-                      "%u, bad counter %u, bad frame %u; other %u; short reads %u, errors %u\n",
-                      r->rx_frames, k->rx_fb, k->rx_status, k->rx_bad_crc, k->rx_bad_counter,
-                      k->rx_bad_frame, k->rx_other, r->rx_short, r->rx_errors);
+                      "  can rx            frames %u (FD %u), feedback %u, status %u; refused bad "
+                      "crc %u, bad counter %u, bad frame %u; other %u; short reads %u, FD "
+                      "frames above 8 bytes %u, errors %u\n",
+                      r->rx_frames, r->rx_fd, k->rx_fb, k->rx_status, k->rx_bad_crc,
+                      k->rx_bad_counter, k->rx_bad_frame, k->rx_other, r->rx_short, r->rx_long,
+                      r->rx_errors);
         (void)fprintf(f,
                       "  can bus           error frames %u (bus-off %u, restarted %u, controller "
                       "%u, passive %u, overflow %u, protocol %u, no ack %u, bus error %u, tx "
@@ -510,6 +521,8 @@ int main(int argc, char **argv)
         hf_can_link_config_t cc = hf_can_link_default_config(o.can_iface, vessel.n_thrusters);
         cc.timeout_us = (int64_t)o.can_timeout_ms * 1000;
         cc.latency = o.can_latency;
+        cc.fd = o.can_fd;
+        cc.brs = o.can_fd;
         const hf_can_sock_status_t cs = hf_can_link_open(&g_can, &cc, NULL);
         if (cs != HF_CAN_SOCK_OK) {
             const int e = g_can.tx.last_errno != 0 ? g_can.tx.last_errno : g_can.rx.last_errno;

@@ -88,6 +88,8 @@ hf_can_sock_status_t hf_can_link_open(hf_can_link_t *link, const hf_can_link_con
     memset(&sc, 0, sizeof sc);
     sc.ifname = cfg->ifname;
     sc.retry_us = cfg->retry_us;
+    sc.fd = cfg->fd;
+    sc.brs = cfg->fd && cfg->brs;
     sc.rx = false;
     hf_can_sock_status_t st = hf_can_socket_open(&link->tx, &sc, ops);
     if (st != HF_CAN_SOCK_OK) {

@@ -68,6 +68,10 @@ typedef struct {
     /// real controller) with their socket timestamp; latency = that time - the tick's
     /// wall-clock time given to hf_can_link_send.
     bool latency;
+    /// CAN FD frames on both sockets (hf_can_socket_config_t.fd; docs/can.md "CAN FD"): the
+    /// same frames, Counter and CRC, sent as struct canfd_frame; FD and classic frames read.
+    bool fd;
+    bool brs; ///< with fd: bit-rate switch (CANFD_BRS) on the frames sent
 } hf_can_link_config_t;
 
 /// Counters since open, saturating.

@@ -74,7 +74,7 @@ unsigned ux_if_index(void *, const char *)
 
 } // namespace
 
-CanIo::CanIo(const std::string &iface, std::size_t n_thrusters) : iface_(iface)
+CanIo::CanIo(const std::string &iface, std::size_t n_thrusters, bool fd) : iface_(iface)
 {
     uint32_t ids[HF_CAN_SOCKET_MAX_IDS];
     uint32_t n_ids = 0;
@@ -88,6 +88,8 @@ CanIo::CanIo(const std::string &iface, std::size_t n_thrusters) : iface_(iface)
     cfg.n_ids = n_ids;
     cfg.timestamps = false;
     cfg.retry_us = 500000;
+    cfg.fd = fd;
+    cfg.brs = fd;
     const hf_can_ops_t *ops = nullptr;
     const std::string prefix = "unix:";
     if (iface.compare(0, prefix.size(), prefix) == 0) {

@@ -8,7 +8,8 @@
 /// table: the plant binds "hf-can-NAME-drives" and sends to "hf-can-NAME-ctrl"; each datagram
 /// is one 16-byte struct can_frame. A test acting as the controller binds the other name. It
 /// lets tests run hf-plant --can on a kernel without AF_CAN (tests/plant_app); it does not
-/// filter identifiers (the drives count foreign frames) and has no error frames.
+/// filter identifiers (the drives count foreign frames) and has no error frames. With CAN FD
+/// (fd) each datagram is a 72-byte struct canfd_frame; a 16-byte one is read as a classic frame.
 #pragma once
 
 #include "hf_can_socket.h"
@@ -30,7 +31,8 @@ class CanIo
   public:
     /// Open `iface` ("can0", "vcan0", or "unix:NAME") for n_thrusters drives. Throws
     /// std::runtime_error naming the interface and the reason (no such device, no AF_CAN).
-    CanIo(const std::string &iface, std::size_t n_thrusters);
+    /// fd: CAN FD frames with bit-rate switch (hf_can_socket_config_t.fd / .brs).
+    CanIo(const std::string &iface, std::size_t n_thrusters, bool fd = false);
     ~CanIo();
     CanIo(const CanIo &) = delete;
     CanIo &operator=(const CanIo &) = delete;
@@ -52,6 +54,11 @@ class CanIo
     const hf_can_socket_counters_t &counters() const
     {
         return sock_.counters;
+    }
+    /// CAN FD frames.
+    bool can_fd() const
+    {
+        return sock_.fd_frames;
     }
     /// Interface name as given.
     const std::string &iface() const

@@ -14,7 +14,8 @@ const char *usage()
            "                [--open-loop] [--lcm-url URL] [--reply-timeout S]\n"
            "                [--cmd-timeout S] [--drop-meas F] [--ramp-time S]\n"
            "                [--can IFACE [--can-watchdog S] [--can-counter-tolerance N]\n"
-           "                 [--can-repeat-tolerance N] [--can-heartbeat-timeout S]]\n"
+           "                 [--can-repeat-tolerance N] [--can-heartbeat-timeout S]\n"
+           "                 [--can-fd]]\n"
            "                [--summary-json FILE] [--max-missed N] [--quiet]\n"
            "  --scenario FILE     scenario file (config/scenarios/*.toml, docs/scenarios.md)\n"
            "  --lockstep          publish each measurement, wait for the command answering it\n"
@@ -41,6 +42,8 @@ const char *usage()
            "                      accepted ones, 0..14 (default 1)\n"
            "  --can-repeat-tolerance N   repeats of one counter accepted, 0..15 (default 0)\n"
            "  --can-heartbeat-timeout S  heartbeat loss (once one was seen), s; 0 = off\n"
+           "  --can-fd            CAN FD frames (same 8-byte frames, bit-rate switch on; the\n"
+           "                      interface needs MTU 72), as hf-controller --can-fd\n"
            "                      (default: the watchdog)\n"
            "  --summary-json FILE write the summary (with the CAN counters) as JSON\n"
            "  --max-missed N      lockstep: stop after N reply timeouts in a row (exit 3;\n"
@@ -106,6 +109,8 @@ bool parse_cli(int argc, const char *const *argv, Options &out, std::string &err
             out.scenario = v;
         } else if (a == "--lockstep") {
             out.lockstep = true;
+        } else if (a == "--can-fd") {
+            out.can_fd = true;
         } else if (a == "--open-loop") {
             out.open_loop = true;
         } else if (a == "--quiet") {
@@ -192,7 +197,8 @@ bool parse_cli(int argc, const char *const *argv, Options &out, std::string &err
         return true;
     }
     const bool can_opt = out.can_watchdog_s > 0.0 || out.can_counter_tolerance != 1 ||
-                         out.can_repeat_tolerance != 0 || out.can_heartbeat_timeout_s >= 0.0;
+                         out.can_repeat_tolerance != 0 || out.can_heartbeat_timeout_s >= 0.0 ||
+                         out.can_fd;
     if (can_opt && out.can_iface.empty()) {
         err = "hf-plant: the --can-* options need --can IFACE";
         return false;

@@ -3,7 +3,8 @@
 ///   hf-plant --scenario FILE [--lockstep] [--duration S] [--csv FILE] [--open-loop]
 ///            [--lcm-url URL] [--reply-timeout S] [--cmd-timeout S] [--drop-meas FRACTION]
 ///            [--ramp-time S] [--can IFACE [--can-watchdog S] [--can-counter-tolerance N]
-///            [--can-repeat-tolerance N] [--can-heartbeat-timeout S]] [--summary-json FILE]
+///            [--can-repeat-tolerance N] [--can-heartbeat-timeout S] [--can-fd]]
+///            [--summary-json FILE]
 ///            [--max-missed N] [--quiet] [--help]
 #pragma once
 
@@ -43,6 +44,7 @@ struct Options {
     /// --can-heartbeat-timeout S: heartbeat loss after a first heartbeat, s; 0 = off;
     /// -1 = the watchdog time.
     double can_heartbeat_timeout_s = -1.0;
+    bool can_fd = false;      ///< --can-fd: CAN FD frames (bit-rate switch on), docs/can.md
     std::string summary_json; ///< --summary-json FILE: the summary as JSON
     /// --max-missed N: lockstep stops after N consecutive reply timeouts (exit 3); 0 = never.
     int max_missed = 10;

@@ -178,7 +178,7 @@ class RunnerImpl
             }
             can_cfg_ = drive_config(opt, period_);
             can_ = std::make_unique<CanDriveBus>(sc.vessel.thrusters, can_cfg_);
-            can_io_ = std::make_unique<CanIo>(opt.can_iface, n_);
+            can_io_ = std::make_unique<CanIo>(opt.can_iface, n_, opt.can_fd);
             if (!opt.lockstep) { // in lockstep the socket is drained after the HF_CMD barrier
                 io_.set_extra_fd([this] { return can_io_->fd(); },
                                  [this] { drain_can(can_now_s_); });
@@ -597,12 +597,13 @@ void print_can(std::FILE *out, const Scenario &sc, const Runner &rn)
     const DriveConfig &dc = rn.can_config();
     const hf_can_socket_counters_t &k = rn.can_io()->counters();
     const BusCounters &b = bus.counters();
-    (void)std::fprintf(out,
-                       "  CAN               %s: watchdog %.3f s, heartbeat timeout %.3f s%s, "
-                       "ramp %.3f s, counter tolerance %d lost / %d repeats\n",
-                       rn.can_io()->iface().c_str(), dc.watchdog_s, dc.heartbeat_timeout_s,
-                       dc.heartbeat_timeout_s > 0.0 ? "" : " (off)", dc.ramp_time_s,
-                       static_cast<int>(dc.max_lost), static_cast<int>(dc.max_repeat));
+    (void)std::fprintf(
+        out,
+        "  CAN               %s (%s): watchdog %.3f s, heartbeat timeout %.3f s%s, "
+        "ramp %.3f s, counter tolerance %d lost / %d repeats\n",
+        rn.can_io()->iface().c_str(), rn.can_io()->can_fd() ? "CAN FD, BRS" : "classic CAN",
+        dc.watchdog_s, dc.heartbeat_timeout_s, dc.heartbeat_timeout_s > 0.0 ? "" : " (off)",
+        dc.ramp_time_s, static_cast<int>(dc.max_lost), static_cast<int>(dc.max_repeat));
     (void)std::fprintf(out,
                        "  CAN bus           frames %llu (foreign %llu, no such drive %llu); "
                        "heartbeats %llu (refused %llu: %s; other thruster count %llu, losses "
@@ -613,10 +614,11 @@ void print_can(std::FILE *out, const Scenario &sc, const Runner &rn)
                        static_cast<ull>(b.hb_mismatch), static_cast<ull>(b.hb_timeouts));
     (void)std::fprintf(out,
                        "  CAN socket        tx %u (dropped %u, short %u, down %u, errors %u), rx "
-                       "%u (short %u, errors %u), error frames %u (bus-off %u), down %u, "
-                       "reopened %u\n",
+                       "%u (FD %u; short %u, FD above 8 bytes %u, errors %u), error frames %u "
+                       "(bus-off %u), down %u, reopened %u\n",
                        k.tx_frames, k.tx_dropped, k.tx_short, k.tx_down, k.tx_errors, k.rx_frames,
-                       k.rx_short, k.rx_errors, k.err_frames, k.err_bus_off, k.down, k.reopens);
+                       k.rx_fd, k.rx_short, k.rx_long, k.rx_errors, k.err_frames, k.err_bus_off,
+                       k.down, k.reopens);
     for (std::size_t i = 0; i < bus.size(); ++i) {
         const DriveCounters &c = bus.drive(i).counters();
         (void)std::fprintf(out,
@@ -714,6 +716,7 @@ bool write_summary_json(const std::string &path, const Scenario &sc, const Optio
         const hf_can_socket_counters_t &k = runner->can_io()->counters();
         std::string c = "{\n";
         c += "    \"iface\": " + json_str(runner->can_io()->iface()) + ",\n";
+        c += std::string("    \"fd\": ") + (runner->can_io()->can_fd() ? "true" : "false") + ",\n";
         c += "    \"watchdog_s\": " + json_num(dc.watchdog_s) + ",\n";
         c += "    \"heartbeat_timeout_s\": " + json_num(dc.heartbeat_timeout_s) + ",\n";
         c += "    \"ramp_time_s\": " + json_num(dc.ramp_time_s) + ",\n";
@@ -727,7 +730,8 @@ bool write_summary_json(const std::string &path, const Scenario &sc, const Optio
         c += "    \"socket\": {\"tx_frames\": " + u(k.tx_frames) +
              ", \"tx_dropped\": " + u(k.tx_dropped) + ", \"tx_short\": " + u(k.tx_short) +
              ", \"tx_down\": " + u(k.tx_down) + ", \"tx_errors\": " + u(k.tx_errors) +
-             ", \"rx_frames\": " + u(k.rx_frames) + ", \"rx_short\": " + u(k.rx_short) +
+             ", \"rx_frames\": " + u(k.rx_frames) + ", \"rx_fd\": " + u(k.rx_fd) +
+             ", \"rx_long\": " + u(k.rx_long) + ", \"rx_short\": " + u(k.rx_short) +
              ", \"rx_errors\": " + u(k.rx_errors) + ", \"err_frames\": " + u(k.err_frames) +
              ", \"err_bus_off\": " + u(k.err_bus_off) + ", \"down\": " + u(k.down) +
              ", \"reopens\": " + u(k.reopens) + "},\n";

@@ -18,6 +18,7 @@ void fake_can_init(fake_can_t *f, const char *name)
     f->exists = true;
     f->up = true;
     f->ifindex = 3u;
+    f->mtu = (unsigned)CAN_MTU;
     f->rx_time_ns = -1;
 }
 
@@ -102,6 +103,12 @@ static int fk_setsockopt(void *ctx, int fd, int level, int name, const void *val
         memcpy(&s->err_mask, val, sizeof s->err_mask);
         return 0;
     }
+    if (level == SOL_CAN_RAW && name == CAN_RAW_FD_FRAMES && len == sizeof(int) && !f->no_fd) {
+        int on = 0;
+        memcpy(&on, val, sizeof on);
+        s->fd_frames = on != 0;
+        return 0;
+    }
     if (level == SOL_SOCKET && name == SO_TIMESTAMPING) {
         s->timestamping = true;
         return 0;
@@ -142,19 +149,25 @@ static ssize_t fk_write(void *ctx, int fd, const void *buf, size_t len)
         errno = ENETDOWN;
         return -1;
     }
-    if (len != sizeof(struct can_frame)) {
-        errno = EINVAL;
+    const bool fd_write = len == CANFD_MTU;
+    if ((len != CAN_MTU && !fd_write) || (fd_write && (!s->fd_frames || f->mtu != CANFD_MTU))) {
+        errno = EINVAL; /* as the kernel: an FD frame needs the option and an FD interface */
         return -1;
     }
     if (f->n_log < FAKE_MAX_LOG) {
         memcpy(&f->log[f->n_log], buf, sizeof(struct can_frame));
         f->log_fd[f->n_log] = fd;
+        f->log_mtu[f->n_log] = (unsigned)len;
+        f->log_flags[f->n_log] = fd_write ? ((const struct canfd_frame *)buf)->flags : 0u;
+        if (fd_write) {
+            f->log[f->n_log].__pad = 0; /* the flags byte, kept in log_flags */
+        }
         f->n_log++;
     }
     return (ssize_t)len;
 }
 
-static bool passes(const fake_fd_t *s, const struct can_frame *cf)
+static bool passes(const fake_fd_t *s, const struct canfd_frame *cf)
 {
     if ((cf->can_id & CAN_ERR_FLAG) != 0u) {
         return (cf->can_id & s->err_mask & CAN_ERR_MASK) != 0u;
@@ -186,13 +199,15 @@ static ssize_t fk_read(void *ctx, int fd, struct msghdr *msg, int flags)
         return -1;
     }
     while (f->q_head != f->q_tail) {
-        struct can_frame cf = f->queue[f->q_head % FAKE_MAX_QUEUE];
+        struct canfd_frame cf = f->queue[f->q_head % FAKE_MAX_QUEUE];
+        const unsigned mtu = f->queue_mtu[f->q_head % FAKE_MAX_QUEUE];
         f->q_head++;
-        if (!passes(s, &cf)) {
+        if (!passes(s, &cf) || (mtu == CANFD_MTU && !s->fd_frames)) {
             continue;
         }
-        memcpy(msg->msg_iov[0].iov_base, &cf, sizeof cf);
-        msg->msg_flags = 0;
+        const size_t room = msg->msg_iov[0].iov_len;
+        memcpy(msg->msg_iov[0].iov_base, &cf, room < mtu ? room : mtu);
+        msg->msg_flags = room < mtu ? MSG_TRUNC : 0;
         if (s->timestamping && f->rx_time_ns >= 0 &&
             msg->msg_controllen >= CMSG_SPACE(3 * sizeof(struct timespec))) {
             struct cmsghdr *cm = CMSG_FIRSTHDR(msg);
@@ -208,7 +223,7 @@ static ssize_t fk_read(void *ctx, int fd, struct msghdr *msg, int flags)
         } else {
             msg->msg_controllen = 0;
         }
-        return (ssize_t)sizeof cf;
+        return (ssize_t)mtu;
     }
     errno = EAGAIN;
     return -1;
@@ -244,19 +259,33 @@ hf_can_ops_t fake_can_ops(fake_can_t *f)
     return o;
 }
 
-void fake_can_push(fake_can_t *f, uint32_t can_id, uint8_t len, const uint8_t *data)
+static void push(fake_can_t *f, uint32_t can_id, uint8_t len, const uint8_t *data, uint8_t flags,
+                 unsigned mtu)
 {
-    struct can_frame cf;
+    struct canfd_frame cf;
     memset(&cf, 0, sizeof cf);
     cf.can_id = can_id;
-    cf.can_dlc = len;
-    if (data != NULL && len <= 8u) {
+    cf.len = len;
+    cf.flags = flags;
+    if (data != NULL && len <= (mtu == CANFD_MTU ? 64u : 8u)) {
         memcpy(cf.data, data, len);
     }
     if (f->q_tail - f->q_head < FAKE_MAX_QUEUE) {
         f->queue[f->q_tail % FAKE_MAX_QUEUE] = cf;
+        f->queue_mtu[f->q_tail % FAKE_MAX_QUEUE] = mtu;
         f->q_tail++;
     }
+}
+
+void fake_can_push(fake_can_t *f, uint32_t can_id, uint8_t len, const uint8_t *data)
+{
+    push(f, can_id, len, data, 0u, (unsigned)CAN_MTU);
+}
+
+void fake_can_push_fd(fake_can_t *f, uint32_t can_id, uint8_t len, const uint8_t *data,
+                      uint8_t flags)
+{
+    push(f, can_id, len, data, flags, (unsigned)CANFD_MTU);
 }
 
 void fake_can_push_frame(fake_can_t *f, const hf_can_frame_t *fr)

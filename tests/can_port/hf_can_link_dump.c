@@ -1,12 +1,15 @@
 /// hf_can_link_dump: the frames hf_can_link writes for pseudo-random thruster commands, for the
 /// cantools check of tests/can_port/test_can_link_dbc.py.
 ///
-///   hf_can_link_dump LOG JSONL [TICKS]
+///   hf_can_link_dump LOG JSONL [TICKS [fd]]
 ///
 /// Runs the link on the fake SocketCAN for TICKS ticks (default 300) at 10 Hz with 6 thrusters
 /// and writes LOG: every frame written, as candump -L lines "(t) vcan0 ID#DATA"; JSONL: one
 /// object per tick with the command given to the link (thrust_N, rpm, angle_rad: null = NaN;
-/// enabled_mask, mode, available_mask) and the number of frames it wrote.
+/// enabled_mask, mode, available_mask) and the number of frames it wrote. With "fd" the link
+/// runs with CAN FD (cfg.fd, cfg.brs) on a fake interface of MTU 72: every write must be a whole
+/// struct canfd_frame, logged as candump -L prints an FD frame, "ID##F DATA" without the space
+/// (F: the flags' hex digit, 5 = FDF | BRS).
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -56,15 +59,16 @@ static void json_arr(FILE *f, const char *name, const double *v)
 
 int main(int argc, char **argv)
 {
-    if (argc < 3 || argc > 4) {
-        (void)fputs("usage: hf_can_link_dump LOG JSONL [TICKS]\n", stderr);
+    if (argc < 3 || argc > 5 || (argc == 5 && strcmp(argv[4], "fd") != 0)) {
+        (void)fputs("usage: hf_can_link_dump LOG JSONL [TICKS [fd]]\n", stderr);
         return 2;
     }
     long ticks = 300;
-    if (argc == 4 && (sscanf(argv[3], "%ld", &ticks) != 1 || ticks < 1 || ticks > 500)) {
+    if (argc >= 4 && (sscanf(argv[3], "%ld", &ticks) != 1 || ticks < 1 || ticks > 500)) {
         (void)fputs("hf_can_link_dump: TICKS must be 1..500\n", stderr);
         return 2;
     }
+    const bool fd = argc == 5;
     FILE *log = fopen(argv[1], "w");
     FILE *js = fopen(argv[2], "w");
     if (log == NULL || js == NULL) {
@@ -72,8 +76,13 @@ int main(int argc, char **argv)
         return 1;
     }
     fake_can_init(&g_f, "vcan0");
+    if (fd) {
+        g_f.mtu = (unsigned)CANFD_MTU;
+    }
     const hf_can_ops_t ops = fake_can_ops(&g_f);
     hf_can_link_config_t cfg = hf_can_link_default_config("vcan0", N_THR);
+    cfg.fd = fd;
+    cfg.brs = fd;
     if (hf_can_link_open(&g_link, &cfg, &ops) != HF_CAN_SOCK_OK) {
         (void)fputs("hf_can_link_dump: link open failed\n", stderr);
         return 1;
@@ -101,6 +110,12 @@ int main(int argc, char **argv)
         for (uint32_t j = first; j < g_f.n_log; ++j) {
             (void)fprintf(log, "(%ld.%06ld) vcan0 %03X#", 1700000000L + (long)(now_us / 1000000),
                           (long)(now_us % 1000000), (unsigned)g_f.log[j].can_id);
+            if (g_f.log_mtu[j] == CANFD_MTU) {
+                (void)fprintf(log, "#%X", (unsigned)(g_f.log_flags[j] & 0x0Fu));
+            } else if (fd) {
+                (void)fputs("hf_can_link_dump: a classic write in FD mode\n", stderr);
+                return 1;
+            }
             for (unsigned b = 0; b < g_f.log[j].can_dlc; ++b) {
                 (void)fprintf(log, "%02X", g_f.log[j].data[b]);
             }

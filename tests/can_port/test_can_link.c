@@ -638,6 +638,60 @@ static void test_can_link__latency_from_the_own_frames_socket_timestamps(void **
     assert_int_equal(hf_rt_hist_quantile_us(&g_link.latency, 0.5), 250);
 }
 
+static void test_can_link__can_fd_sends_fd_frames_and_reads_fd_and_classic_feedback(void **state)
+{
+    (void)state;
+    hf_can_link_close(&g_link);
+    g_f.mtu = (unsigned)CANFD_MTU;
+    hf_can_link_config_t c = cfg();
+    c.fd = true;
+    c.brs = true;
+    assert_int_equal(hf_can_link_open(&g_link, &c, &g_ops), HF_CAN_SOCK_OK);
+    enter_dp();
+    const uint32_t first = g_f.n_log;
+    tick(0);
+    /* the heartbeat and one ThrCmd per thruster, each one whole struct canfd_frame, FDF + BRS,
+       the same 8 bytes the codec packs (Counter and CRC) */
+    assert_int_equal(g_f.n_log - first, N_THR + 1u);
+    for (uint32_t j = first; j < g_f.n_log; ++j) {
+        assert_int_equal(g_f.log_mtu[j], CANFD_MTU);
+        assert_int_equal(g_f.log_flags[j], CANFD_FDF | CANFD_BRS);
+        hf_can_frame_t f = {g_f.log[j].can_id, g_f.log[j].can_dlc, {0}};
+        memcpy(f.data, g_f.log[j].data, 8);
+        if (f.id == HF_CAN_ID_HEARTBEAT) {
+            hf_can_heartbeat_t hb;
+            assert_int_equal(hf_can_unpack_heartbeat(&f, &hb), HF_CAN_OK);
+        } else {
+            hf_can_thr_cmd_t cmd;
+            assert_int_equal(hf_can_unpack_thr_cmd(&f, &cmd), HF_CAN_OK);
+        }
+    }
+    /* feedback as FD frames from drives 0..4, as a classic frame from drive 5: all accepted */
+    for (uint32_t i = 0; i < N_THR; ++i) {
+        hf_can_frame_t f = fb_frame(i, 0u);
+        if (i < 5u) {
+            fake_can_push_fd(&g_f, f.id, f.len, f.data, CANFD_FDF | CANFD_BRS);
+        } else {
+            fake_can_push_frame(&g_f, &f);
+        }
+    }
+    /* an FD frame of 12 bytes under a feedback identifier: not a holdfast frame, counted */
+    uint8_t twelve[12] = {0};
+    fake_can_push_fd(&g_f, HF_CAN_ID_THR_FB + 1u, 12u, twelve, CANFD_FDF);
+    tick(PERIOD_US);
+    assert_int_equal(g_link.count.rx_fb, N_THR);
+    assert_int_equal(g_link.rx.counters.rx_fd, 5u);
+    assert_int_equal(g_link.rx.counters.rx_long, 1u);
+    assert_int_equal(g_app.ready, 0x3F);
+    /* an interface without FD (MTU 16): every frame fails (EINVAL), counted, the loop goes on */
+    g_f.mtu = (unsigned)CAN_MTU;
+    const uint32_t failed = g_link.count.tx_failed;
+    tick(2 * PERIOD_US);
+    assert_int_equal(g_link.count.tx_failed - failed, N_THR + 1u);
+    assert_int_equal(g_link.tx.counters.tx_errors, N_THR + 1u);
+    assert_int_equal(g_link.tx.last_errno, EINVAL);
+}
+
 static void test_can_link__bad_configuration_is_refused(void **state)
 {
     (void)state;
@@ -678,6 +732,7 @@ int main(void)
         T(test_can_link__error_frames_and_bus_off_are_counted_and_feedback_still_read),
         T(test_can_link__interface_down_and_back_drives_time_out_then_recover),
         T(test_can_link__latency_from_the_own_frames_socket_timestamps),
+        T(test_can_link__can_fd_sends_fd_frames_and_reads_fd_and_classic_feedback),
         T(test_can_link__bad_configuration_is_refused),
     };
 #undef T

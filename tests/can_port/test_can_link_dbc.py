@@ -1,4 +1,5 @@
-"""The controller's CAN command frames (firmware/port/hf_can_link.c) against can/holdfast.dbc.
+"""The controller's CAN command frames (firmware/port/hf_can_link.c) against can/holdfast.dbc,
+and with CAN FD (hf-controller --can-fd) against can/holdfast_fd.dbc.
 
 hf_can_link_dump (tests/can_port/hf_can_link_dump.c) runs the link on the fake SocketCAN with
 pseudo-random thruster commands and writes every frame the link wrote (candump -L lines) and the
@@ -6,7 +7,10 @@ command of each tick (JSON lines). Here, independently of the C codec: cantools 
 frame from the DBC alone (loaded strict); each ThrCmd must carry its tick's command (SpMode
 Speed with rpm when rpm is finite, else Thrust; Invalid where the value is NaN; within half a
 step), every Counter must step +1 mod 16 per identifier, and every CRC must match this file's own
-CRC-8/SAE-J1850 (checked against the catalogue's check value first).
+CRC-8/SAE-J1850 (checked against the catalogue's check value first). The FD run (the link with
+cfg.fd on a fake interface of MTU 72) must write only whole CAN FD frames with FDF and BRS
+(candump -L "ID##5..."), every message of holdfast_fd.dbc is an FD message (cantools is_fd), and
+the frames must carry the same commands by the same checks.
 
 Run by ctest (test_can_link_dbc) with HF_CAN_LINK_DUMP = the program, HF_SOURCE_DIR = the
 repository.
@@ -23,7 +27,8 @@ from cantools.logreader import Parser
 
 ROOT = os.environ.get("HF_SOURCE_DIR") or os.path.abspath(
     os.path.join(os.path.dirname(__file__), "..", ".."))
-DBC = os.path.join(ROOT, "can", "holdfast.dbc")
+DBC = {"classic": os.path.join(ROOT, "can", "holdfast.dbc"),
+       "fd": os.path.join(ROOT, "can", "holdfast_fd.dbc")}
 N_THR = 6
 TICKS = 300
 
@@ -36,20 +41,50 @@ def test_crc_check_value():
     assert crc8_j1850(b"123456789") == 0x4B
 
 
-@pytest.fixture(scope="module")
-def run(tmp_path_factory):
+@pytest.fixture(scope="module", params=["classic", "fd"])
+def run(request, tmp_path_factory):
     exe = os.environ.get("HF_CAN_LINK_DUMP")
     if not exe:
         pytest.skip("HF_CAN_LINK_DUMP not set (run through ctest)")
+    kind = request.param
     d = tmp_path_factory.mktemp("link")
     log, js = d / "candump.log", d / "cmds.jsonl"
-    subprocess.run([exe, str(log), str(js), str(TICKS)], check=True)
+    subprocess.run([exe, str(log), str(js), str(TICKS)] + (["fd"] if kind == "fd" else []),
+                   check=True)
+    with open(log) as f:
+        lines = f.read().splitlines()
+    # the frame format on the wire: classic "ID#DATA", FD "ID##<flags>DATA" with FDF | BRS
+    for line in lines:
+        field = line.split()[2]
+        if kind == "fd":
+            assert "##5" in field and len(field.split("##5")[1]) == 16, line
+        else:
+            assert "##" not in field, line
     with open(log) as f:
         frames = list(Parser(f))
+    assert len(frames) == len(lines)
     with open(js) as f:
         cmds = [json.loads(line) for line in f]
-    db = cantools.database.load_file(DBC, strict=True)
+    db = cantools.database.load_file(DBC[kind], strict=True)
+    assert all(m.is_fd == (kind == "fd") for m in db.messages)
+    print(f"\n{kind}: {len(frames)} frames, {DBC[kind]} loaded strict")
     return db, frames, cmds
+
+
+def test_the_fd_dbc_is_the_classic_dbc_as_fd_frames():
+    a = cantools.database.load_file(DBC["classic"], strict=True)
+    b = cantools.database.load_file(DBC["fd"], strict=True)
+    assert len(a.messages) == len(b.messages) == 49
+    assert b.dbc.attributes["BusType"].value == "CAN FD"
+    for ma in a.messages:
+        mb = b.get_message_by_frame_id(ma.frame_id)
+        assert (mb.name, mb.length, mb.is_extended_frame) == (ma.name, 8, False)
+        assert mb.is_fd and not ma.is_fd
+        assert mb.dbc.attributes["CANFD_BRS"].value == 1
+        key = lambda s: (s.name, s.start, s.length, s.byte_order, s.is_signed, s.scale,  # noqa
+                         s.offset, s.minimum, s.maximum, s.unit, s.multiplexer_ids,
+                         dict(s.choices or {}))
+        assert [key(s) for s in mb.signals] == [key(s) for s in ma.signals]
 
 
 def test_every_frame_decodes_strict_with_counter_and_crc(run):

@@ -168,6 +168,127 @@ static void test_can_socket__a_short_write_is_detected_and_counted(void **state)
     hf_can_socket_close(&g_s);
 }
 
+/* ---- CAN FD (cfg.fd) ------------------------------------------------------------------- */
+
+static void test_can_socket__fd_writes_whole_canfd_frames_with_fdf_and_brs(void **state)
+{
+    (void)state;
+    g_f.mtu = (unsigned)CANFD_MTU; /* ip link set vcan0 mtu 72 */
+    hf_can_socket_config_t c = tx_cfg();
+    c.fd = true;
+    c.brs = true;
+    assert_int_equal(hf_can_socket_open(&g_s, &c, &g_ops), HF_CAN_SOCK_OK);
+    assert_true(g_f.fd[g_s.fd - 100].fd_frames); /* CAN_RAW_FD_FRAMES set */
+    hf_can_frame_t fr = frame(0x105u, 0x30u);
+    assert_int_equal(hf_can_socket_send(&g_s, &fr), HF_CAN_SOCK_OK);
+    assert_int_equal(g_f.n_log, 1);
+    assert_int_equal(g_f.log_mtu[0], CANFD_MTU); /* one write of a whole struct canfd_frame */
+    assert_int_equal(g_f.log_flags[0], CANFD_FDF | CANFD_BRS);
+    assert_int_equal(g_f.log[0].can_id, 0x105u);
+    assert_int_equal(g_f.log[0].can_dlc, 8u);
+    assert_memory_equal(g_f.log[0].data, fr.data, 8u);
+    /* a write that took a classic frame's worth of bytes (or one less than FD) is short */
+    fake_can_script(&g_f, (int)CAN_MTU);
+    fake_can_script(&g_f, (int)CANFD_MTU - 1);
+    assert_int_equal(hf_can_socket_send(&g_s, &fr), HF_CAN_SOCK_SHORT);
+    assert_int_equal(hf_can_socket_send(&g_s, &fr), HF_CAN_SOCK_SHORT);
+    assert_int_equal(g_s.counters.tx_short, 2);
+    assert_int_equal(g_s.counters.tx_frames, 1);
+    hf_can_socket_close(&g_s);
+    /* without BRS: FDF only */
+    c.brs = false;
+    assert_int_equal(hf_can_socket_open(&g_s, &c, &g_ops), HF_CAN_SOCK_OK);
+    assert_int_equal(hf_can_socket_send(&g_s, &fr), HF_CAN_SOCK_OK);
+    assert_int_equal(g_f.log_flags[g_f.n_log - 1u], CANFD_FDF);
+    hf_can_socket_close(&g_s);
+    /* an interface that does not carry FD (MTU 16): every write fails with EINVAL, counted as
+       errors, the socket stays up and the loop goes on */
+    g_f.mtu = (unsigned)CAN_MTU;
+    assert_int_equal(hf_can_socket_open(&g_s, &c, &g_ops), HF_CAN_SOCK_OK);
+    assert_int_equal(hf_can_socket_send(&g_s, &fr), HF_CAN_SOCK_EIO);
+    assert_int_equal(g_s.last_errno, EINVAL);
+    assert_int_equal(g_s.counters.tx_errors, 1);
+    assert_true(g_s.up);
+    hf_can_socket_close(&g_s);
+    /* and a classic socket writes CAN_MTU bytes, no flags */
+    c.fd = false;
+    assert_int_equal(hf_can_socket_open(&g_s, &c, &g_ops), HF_CAN_SOCK_OK);
+    assert_false(g_f.fd[g_s.fd - 100].fd_frames);
+    assert_int_equal(hf_can_socket_send(&g_s, &fr), HF_CAN_SOCK_OK);
+    assert_int_equal(g_f.log_mtu[g_f.n_log - 1u], CAN_MTU);
+    hf_can_socket_close(&g_s);
+}
+
+static void test_can_socket__fd_reads_both_mtus_and_refuses_long_fd_frames(void **state)
+{
+    (void)state;
+    g_f.mtu = (unsigned)CANFD_MTU;
+    hf_can_socket_config_t c = rx_cfg();
+    c.fd = true;
+    assert_int_equal(hf_can_socket_open(&g_s, &c, &g_ops), HF_CAN_SOCK_OK);
+    const hf_can_frame_t a = frame(0x180u, 0x10u);
+    uint8_t long_data[64];
+    for (unsigned k = 0; k < 64u; ++k) {
+        long_data[k] = (uint8_t)k;
+    }
+    fake_can_push_fd(&g_f, 0x180u, 8u, a.data, CANFD_FDF | CANFD_BRS); /* FD, 8 bytes */
+    fake_can_push(&g_f, 0x181u, 8u, a.data);                           /* classic */
+    fake_can_push_fd(&g_f, 0x200u, 12u, long_data, CANFD_FDF);         /* FD, 12 bytes */
+    fake_can_push_fd(&g_f, 0x200u, 64u, long_data, CANFD_FDF);         /* FD, 64 bytes */
+    fake_can_push_fd(&g_f, 0x181u, 6u, a.data, CANFD_FDF);             /* FD, 6 bytes */
+    fake_can_push(&g_f, CAN_ERR_FLAG | CAN_ERR_BUSOFF, 8u, NULL);      /* error frames: classic */
+    hf_can_frame_t got;
+    assert_int_equal(hf_can_socket_recv(&g_s, &got, NULL), HF_CAN_SOCK_OK);
+    assert_true(g_s.last_rx_fd);
+    assert_int_equal(got.id, 0x180u);
+    assert_int_equal(got.len, 8u);
+    assert_memory_equal(got.data, a.data, 8u);
+    assert_int_equal(hf_can_socket_recv(&g_s, &got, NULL), HF_CAN_SOCK_OK);
+    assert_false(g_s.last_rx_fd); /* a classic frame on an FD socket: CAN_MTU read */
+    assert_int_equal(got.id, 0x181u);
+    assert_int_equal(hf_can_socket_recv(&g_s, &got, NULL), HF_CAN_SOCK_SHORT); /* 12 bytes */
+    assert_int_equal(hf_can_socket_recv(&g_s, &got, NULL), HF_CAN_SOCK_SHORT); /* 64 bytes */
+    assert_int_equal(hf_can_socket_recv(&g_s, &got, NULL), HF_CAN_SOCK_OK);
+    assert_true(g_s.last_rx_fd);
+    assert_int_equal(got.len, 6u); /* (the codec refuses it: HF_CAN_E_DLC) */
+    assert_int_equal(hf_can_socket_recv(&g_s, &got, NULL), HF_CAN_SOCK_ERRFRAME);
+    assert_int_equal(hf_can_socket_recv(&g_s, &got, NULL), HF_CAN_SOCK_EMPTY);
+    assert_int_equal(g_s.counters.rx_frames, 3);
+    assert_int_equal(g_s.counters.rx_fd, 2);
+    assert_int_equal(g_s.counters.rx_long, 2);
+    assert_int_equal(g_s.counters.rx_short, 0);
+    assert_int_equal(g_s.counters.err_bus_off, 1);
+    hf_can_socket_close(&g_s);
+    /* a classic socket never sees FD frames (the kernel does not deliver them to it) */
+    c.fd = false;
+    assert_int_equal(hf_can_socket_open(&g_s, &c, &g_ops), HF_CAN_SOCK_OK);
+    fake_can_push_fd(&g_f, 0x180u, 8u, a.data, CANFD_FDF);
+    fake_can_push(&g_f, 0x181u, 8u, a.data);
+    assert_int_equal(hf_can_socket_recv(&g_s, &got, NULL), HF_CAN_SOCK_OK);
+    assert_int_equal(got.id, 0x181u);
+    assert_false(g_s.last_rx_fd);
+    assert_int_equal(hf_can_socket_recv(&g_s, &got, NULL), HF_CAN_SOCK_EMPTY);
+    assert_int_equal(g_s.counters.rx_fd, 0);
+    hf_can_socket_close(&g_s);
+}
+
+static void test_can_socket__fd_option_refused_by_the_kernel_fails_the_open(void **state)
+{
+    (void)state;
+    /* a kernel without CAN_RAW_FD_FRAMES (ENOPROTOOPT): the open fails, nothing stays open */
+    g_f.no_fd = true;
+    hf_can_socket_config_t c = rx_cfg();
+    c.fd = true;
+    assert_int_equal(hf_can_socket_open(&g_s, &c, &g_ops), HF_CAN_SOCK_EIO);
+    assert_int_equal(g_s.last_errno, ENOPROTOOPT);
+    assert_int_equal(fake_can_open_fds(&g_f), 0);
+    /* the same kernel opens a classic socket */
+    c.fd = false;
+    assert_int_equal(hf_can_socket_open(&g_s, &c, &g_ops), HF_CAN_SOCK_OK);
+    hf_can_socket_close(&g_s);
+    assert_int_equal(fake_can_open_fds(&g_f), 0);
+}
+
 static void test_can_socket__error_frames_are_classified_and_bus_off_tracked(void **state)
 {
     (void)state;
@@ -385,6 +506,12 @@ int main(void)
         cmocka_unit_test_setup(
             test_can_socket__enobufs_and_eagain_drop_the_frame_counted_and_the_loop_goes_on, setup),
         cmocka_unit_test_setup(test_can_socket__a_short_write_is_detected_and_counted, setup),
+        cmocka_unit_test_setup(test_can_socket__fd_writes_whole_canfd_frames_with_fdf_and_brs,
+                               setup),
+        cmocka_unit_test_setup(test_can_socket__fd_reads_both_mtus_and_refuses_long_fd_frames,
+                               setup),
+        cmocka_unit_test_setup(test_can_socket__fd_option_refused_by_the_kernel_fails_the_open,
+                               setup),
         cmocka_unit_test_setup(test_can_socket__error_frames_are_classified_and_bus_off_tracked,
                                setup),
         cmocka_unit_test_setup(
