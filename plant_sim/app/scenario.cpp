@@ -38,7 +38,9 @@ const std::vector<TableSchema> &schema()
         {"track", false, {"accept_radius_m", "speed_m_s", "depth_m"}},
         {"environment", false, {}},
         {"environment.current", false, {"speed_m_s", "from_deg"}},
-        {"environment.wind", false, {"speed_m_s", "from_deg"}},
+        {"environment.wind",
+         false,
+         {"speed_m_s", "from_deg", "gust_spectrum", "gust_transverse_ratio", "gust_components"}},
         {"environment.waves",
          false,
          {"hs_m", "tp_s", "gamma", "from_deg", "first_order", "second_order", "components"}},
@@ -280,6 +282,20 @@ void load(const std::string &path, const std::string &repo_root, Scenario &out)
     if (tw.present()) {
         out.env.wind.speed_m_s = tw.num("speed_m_s", Range::closed(0.0, 100.0));
         out.env.wind.from_rad = angle_deg(tw, "from_deg", true, 0.0);
+        // gusts (docs/scenarios.md "Wind gusts"): spectrum, transverse ratio, components
+        out.env.wind.gust_spectrum = tw.str_or("gust_spectrum", "none");
+        const std::string gs = out.env.wind.gust_spectrum;
+        if (gs != "none" && gs != "npd" && gs != "davenport") {
+            tw.fail("gust_spectrum",
+                    "must be \"none\", \"npd\" or \"davenport\", got \"" + gs + "\"");
+        }
+        out.env.wind.gust_transverse_ratio =
+            tw.num_or("gust_transverse_ratio", Range::closed(0.0, 1.0), 0.0);
+        const double gc = tw.num_or("gust_components", Range::closed(1.0, 1000.0), 200.0);
+        if (gc != std::floor(gc)) {
+            tw.fail("gust_components", "must be an integer");
+        }
+        out.env.wind.gust_components = static_cast<int>(gc);
     }
     const TableReader twv = doc.table("environment.waves");
     if (twv.present()) {

@@ -32,8 +32,13 @@ struct Current {
     double from_rad = 0.0;  ///< direction it comes from, rad
 };
 struct Wind {
-    double speed_m_s = 0.0; ///< mean speed at 10 m, >= 0
+    double speed_m_s = 0.0; ///< mean speed at 10 m (1-hour mean), >= 0
     double from_rad = 0.0;
+    /// Gust spectrum on the mean wind: "none" (steady), "npd" (ISO 19901-1) or "davenport"
+    /// (docs/scenarios.md "Wind gusts"; hfplant::gust_spectrum_from_name maps it).
+    std::string gust_spectrum = "none";
+    double gust_transverse_ratio = 0.0; ///< sigma_v / sigma_u of the transverse gust, 0..1
+    int gust_components = 200;          ///< random-frequency components per direction, 1..1000
 };
 struct Waves {
     double hs_m = 0.0;  ///< significant height, >= 0 (0 = calm)

@@ -5,6 +5,7 @@
 #include "hfplant/thruster.hpp"
 #include "hfplant/vessel_data.hpp"
 #include "hfplant/waves.hpp"
+#include "hfplant/wind.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -67,6 +68,9 @@ class PlantImpl
         }
         // samples on the RK4 stage grid (h/2): exact at every stage of aligned steps
         drift = SlowDrift(waves, d.drift, mode, 0.5 * opt.internal_dt_s);
+        // gusts on the same stage grid; the tanker only (the ROV model has no wind load)
+        gust = WindGustSeries(env, 0.5 * opt.internal_dt_s);
+        env_now = env;
         update_loads();
     }
 
@@ -88,8 +92,23 @@ class PlantImpl
         if (w2) {
             *w2 = wave2;
         }
-        return data.kind == VesselKind::Tanker3 ? tanker.deriv(s, tau, env, l)
-                                                : rov.deriv(s, tau, env, l);
+        const Environment &e = wind_at(ts);
+        return data.kind == VesselKind::Tanker3 ? tanker.deriv(s, tau, e, l)
+                                                : rov.deriv(s, tau, e, l);
+    }
+
+    // The environment with the true wind (mean + gust) at time ts; env itself without gusts.
+    const Environment &wind_at(double ts)
+    {
+        if (!gust.active()) {
+            return env;
+        }
+        double gu = 0.0, gv = 0.0;
+        gust.evaluate(ts, gu, gv);
+        const double along = env.wind_speed_m_s + gu;
+        env_now.wind_speed_m_s = std::hypot(along, gv);
+        env_now.wind_from_rad = env.wind_from_rad + std::atan2(gv, along);
+        return env_now;
     }
 
     void sum_thrust()
@@ -162,6 +181,9 @@ class PlantImpl
         loads.coriolis = hl.coriolis;
         loads.wave2 = w2;
         loads.thrust = thrust_tau;
+        const Environment &e = wind_at(t);
+        loads.wind_speed_m_s = e.wind_speed_m_s;
+        loads.wind_from_rad = e.wind_from_rad;
     }
 
     WaveMotion wf() const
@@ -192,6 +214,8 @@ class PlantImpl
     std::vector<Thruster> thr;
     std::vector<WaveComponent> waves;
     SlowDrift drift;
+    WindGustSeries gust;
+    Environment env_now; // env with the instantaneous wind (gusts)
     StateVec x{};
     double t = 0.0;
     Force4 thrust_tau{};
@@ -281,7 +305,8 @@ Measurement PlantImpl::measure()
         m.wind_valid = sp.has_wind && !forced_out[5];
         if (m.wind_valid) {
             double uw, vw;
-            current_body(env.wind_speed_m_s, env.wind_from_rad, psi, uw, vw);
+            const Environment &e = wind_at(t);
+            current_body(e.wind_speed_m_s, e.wind_from_rad, psi, uw, vw);
             const double ur = x[4] - uw, vr = x[5] - vw;
             m.wind_speed_m_s = std::max(0.0, std::hypot(ur, vr) + gauss(sp.wind_sigma_m_s));
             m.wind_from_body_rad = wrap_pi(std::atan2(vr, ur));

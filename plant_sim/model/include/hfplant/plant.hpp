@@ -48,12 +48,39 @@ enum class SecondOrder {
     Newman ///< Newman's approximation T_jk = (T_jj + T_kk)/2 (O(N) per sample)
 };
 
+/// Wind-speed spectrum of the gusts (hfplant/wind.hpp, docs/plant-model.md "Wind gusts").
+enum class GustSpectrum {
+    None,     ///< steady wind (the mean only)
+    Npd,      ///< NPD / ISO 19901-1 (Froya), DNV-RP-C205
+    Davenport ///< Davenport (L = 1200 m), sigma from the NPD turbulence intensity
+};
+
+/// Largest gust component count per direction.
+constexpr int HF_PLANT_MAX_GUST_COMPONENTS = 1000;
+
+/// Gusts on top of the mean wind: a longitudinal gust u(t) with the chosen spectrum and,
+/// optionally, a transverse gust v(t) with the same spectrum scaled by transverse_ratio^2,
+/// which turns the wind's direction by atan2(v, U + u). Seeded from Environment::wave_seed
+/// through an independent stream (hfplant::gust_seed).
+struct WindGust {
+    GustSpectrum spectrum = GustSpectrum::None;
+    /// sigma_v / sigma_u, 0..1 (0 = the direction stays the mean one; 0.8 is the IEC 61400-1
+    /// ratio of the lateral to the longitudinal turbulence).
+    double transverse_ratio = 0.0;
+    int components = 200; ///< per direction, 1..HF_PLANT_MAX_GUST_COMPONENTS
+};
+
+/// The spectrum named by a scenario file's gust_spectrum ("none", "npd", "davenport");
+/// throws Error("...") naming the accepted values otherwise.
+GustSpectrum gust_spectrum_from_name(const std::string &name);
+
 /// The environment of a run. All directions "coming from", compass, rad (see file comment).
 struct Environment {
     double current_speed_m_s = 0.0; ///< uniform current speed, m/s, >= 0
     double current_from_rad = 0.0;  ///< direction the current comes from, rad
     double wind_speed_m_s = 0.0;    ///< mean wind speed (10 m), m/s, >= 0
     double wind_from_rad = 0.0;     ///< direction the wind comes from, rad
+    WindGust wind_gust;             ///< gusts on the mean wind (default none: steady)
     double hs_m = 0.0;              ///< significant wave height, m, >= 0 (0 = no waves)
     double tp_s = 8.0;              ///< JONSWAP peak period, s, > 0
     double gamma = 1.0;             ///< JONSWAP peakedness, 1..10 (1 = Pierson-Moskowitz)
@@ -149,6 +176,8 @@ struct Loads {
     /// -C_RB(nu) nu - C_A(nu_r) nu_r + M_A nu_c' (eq. 4-5): centripetal terms and the Munk
     /// moment of the added mass; conservative in still water.
     Force4 coriolis{};
+    double wind_speed_m_s = 0.0; ///< true wind at 10 m incl. gusts (earth frame), m/s
+    double wind_from_rad = 0.0;  ///< direction the true wind comes from incl. gusts, rad
 };
 
 /// 1st-order wave-frequency motion superposed on the state (zero if first_order is off).
