@@ -55,6 +55,7 @@ static hf_status_t core_init(hf_ctlapp_t *a, hf_real_t dt_s)
     if (st == HF_OK && hf_thrfault_init(&a->tf, &a->vessel, &fc, dt_s) != HF_OK) {
         a->tf.configured = false; /* no detection (the announced faults still count) */
     }
+    a->fixed_mask = 0;
     return st;
 }
 
@@ -392,6 +393,7 @@ static void activate(hf_ctlapp_t *a, hf_bridge_mode_t mode)
         if (a->tf.configured) {
             hf_thrfault_reset(&a->tf); /* detected faults are forgotten on a fresh start */
         }
+        a->fixed_mask = 0; /* the core's reset released the fixed angles */
         a->since_fix_s = HF_R(0.0);
         a->since_meas_s = HF_R(0.0);
         a->pos_lost = false;
@@ -645,6 +647,41 @@ static void thruster_faults(hf_ctlapp_t *a)
     a->count.thr_faults += a->tf.n_detected - before;
 }
 
+/// A stuck azimuth (its only fault STUCK_ANGLE) stays in use at the angle its drive reports:
+/// the core allocates its thrust along that angle only (hf_controller_set_fixed_angle), updated
+/// when the reported angle moves by more than HF_CTLAPP_FIXED_ANGLE_MOVE_RAD. Returns the
+/// thrusters so used (ready although faulty). A further fault, a non-finite angle or a core
+/// that refuses (a Walsh layout, a rudder) leaves the thruster out.
+static hf_mask_t fixed_angles(hf_ctlapp_t *a)
+{
+    if (!a->tf.configured || !a->core_ok) {
+        return 0;
+    }
+    const hf_mask_t want = a->tf.stuck_only;
+    for (uint32_t i = 0; i < a->vessel.n_thrusters && i < HF_MAX_THRUSTERS; ++i) {
+        const hf_mask_t bit = (hf_mask_t)1U << i;
+        const bool is_fixed = (a->fixed_mask & bit) != 0U;
+        const hf_real_t ang = a->fb.angle_raw_rad[i];
+        if ((want & bit) == 0U || a->vessel.thr[i].type != HF_THR_AZIMUTH || !hf_isfinite(ang)) {
+            if (is_fixed && ((want & bit) == 0U || a->vessel.thr[i].type != HF_THR_AZIMUTH)) {
+                (void)hf_controller_release_angle(&a->ctl, i);
+                a->fixed_mask &= ~bit;
+            }
+            continue; /* a non-finite report keeps the angle in use */
+        }
+        if (is_fixed &&
+            hf_fabs(hf_wrap_pi(ang - a->fixed_angle[i])) <= HF_CTLAPP_FIXED_ANGLE_MOVE_RAD) {
+            continue;
+        }
+        if (hf_controller_set_fixed_angle(&a->ctl, i, ang) == HF_OK) {
+            a->fixed_mask |= bit;
+            a->fixed_angle[i] = ang;
+            a->count.fixed_angle_sets++;
+        }
+    }
+    return a->fixed_mask & want;
+}
+
 /// Position and measurement loss: the timers, and the safe behaviour of docs/safety.md.
 static void loss_before_step(hf_ctlapp_t *a, bool fresh)
 {
@@ -799,7 +836,8 @@ void hf_ctlapp_tick(hf_ctlapp_t *a, const hf_ctlapp_tick_in_t *ti, holdfast_thru
     thruster_faults(a);
     a->fb_new = false;
     if (a->tf.configured) {
-        in.ready &= a->tf.ok; /* a fault found from the feedback: not ready */
+        /* a fault found from the feedback: not ready; a stuck azimuth: used at its angle */
+        in.ready &= a->tf.ok | fixed_angles(a);
     }
     const hf_mask_t ready = in.ready;
     if (ready != a->ready) {

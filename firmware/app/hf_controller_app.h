@@ -62,6 +62,9 @@ extern "C" {
 /// Lockstep: at most this many predict-only core ticks for measurements the plant did not
 /// publish (a seq gap), before the tick that answers the next one.
 #define HF_CTLAPP_MAX_CATCHUP 50
+/// A stuck azimuth used at its fixed angle: the angle in use follows the reported one when they
+/// differ by more than this, rad (1 deg).
+#define HF_CTLAPP_FIXED_ANGLE_MOVE_RAD (1.0 * 3.14159265358979323846 / 180.0)
 /// Thruster feedback older than this is stale (ALARM_FEEDBACK_STALE; detection paused), s.
 #define HF_CTLAPP_FB_STALE_S 2.0
 
@@ -84,13 +87,14 @@ typedef struct {
     uint32_t restarts;        ///< lockstep: new plant runs (seq back to a smaller value)
     /// Measurements (or channels) not fused, per HOLDFAST_CONTROLLER_STATUS_T_REJ_* reason.
     uint32_t meas_rej[HOLDFAST_CONTROLLER_STATUS_T_REJ_COUNT];
-    uint32_t resyncs;       ///< measurement streams followed again after HF_CTLAPP_RESYNC_N
-    uint32_t rate_limited;  ///< mission changes refused by the rate limit
-    uint32_t thr_faults;    ///< thruster faults detected from the feedback
-    uint32_t pos_lost;      ///< times the position-lost safe behaviour started
-    uint32_t meas_lost;     ///< times the measurement-lost safe behaviour (thrust zero) started
-    uint32_t clamped;       ///< command values the final clamp had to correct (expected 0)
-    uint32_t catchup_ticks; ///< lockstep: predict-only core ticks for unpublished measurements
+    uint32_t resyncs;          ///< measurement streams followed again after HF_CTLAPP_RESYNC_N
+    uint32_t rate_limited;     ///< mission changes refused by the rate limit
+    uint32_t thr_faults;       ///< thruster faults detected from the feedback
+    uint32_t pos_lost;         ///< times the position-lost safe behaviour started
+    uint32_t meas_lost;        ///< times the measurement-lost safe behaviour (thrust zero) started
+    uint32_t clamped;          ///< command values the final clamp had to correct (expected 0)
+    uint32_t catchup_ticks;    ///< lockstep: predict-only core ticks for unpublished measurements
+    uint32_t fixed_angle_sets; ///< stuck azimuths given (or moved to) a fixed angle in the core
 } hf_ctlapp_counters_t;
 
 /// Timing of the tick, from the loop (hf_rt), for HF_STATUS.
@@ -142,6 +146,8 @@ typedef struct {
     hf_thrfault_t tf;                       ///< thruster fault detection (configured with the core)
     hf_mask_t enabled_prev;                 ///< enabled mask of the last command
     hf_real_t thrust_cmd[HF_MAX_THRUSTERS]; ///< last commanded thrusts, N
+    hf_mask_t fixed_mask;                   ///< stuck azimuths used at a fixed angle
+    hf_real_t fixed_angle[HF_MAX_THRUSTERS]; ///< the angle in use for each, rad (command frame)
 
     /* reliability */
     hf_real_t dr_limit_s;   ///< hf_ctlapp_dead_reckoning_s of the vessel

@@ -110,6 +110,7 @@ void hf_thrfault_reset(hf_thrfault_t *self)
     self->since_fb_s = HF_R(0.0);
     self->n_detected = 0U;
     self->ok = all_mask(self->n_thr);
+    self->stuck_only = 0U;
 }
 
 void hf_thrfault_clear(hf_thrfault_t *self, uint32_t i)
@@ -119,6 +120,7 @@ void hf_thrfault_clear(hf_thrfault_t *self, uint32_t i)
     }
     clear_tracking(self, i);
     self->ok |= (hf_thr_mask_t)1U << i;
+    self->stuck_only &= ~((hf_thr_mask_t)1U << i);
 }
 
 /// Advance a persistence timer; returns true when it reaches `limit`.
@@ -168,7 +170,7 @@ static void judge(hf_thrfault_t *self, const hf_thrfault_input_t *in, uint32_t i
         found |= stopped ? (uint8_t)HF_THRFAULT_STOPPED : (uint8_t)HF_THRFAULT_NOT_FOLLOWING;
         t_found = hf_max(t_found, self->t_follow[i]);
     }
-    if (self->turns[i]) {
+    if (self->turns[i] && (self->fault[i] & (uint8_t)HF_THRFAULT_STUCK_ANGLE) == 0U) {
         const hf_real_t err = hf_fabs(hf_wrap_pi(ang - self->angle_exp_rad[i]));
         /* two ticks of slew, plus the slew over the time since the previous report */
         const hf_real_t slack = self->slew_rad[i] * (HF_R(2.0) + dt / self->dt_s);
@@ -198,13 +200,14 @@ static void judge(hf_thrfault_t *self, const hf_thrfault_input_t *in, uint32_t i
     self->last_fb[i][0] = rpm;
     self->last_fb[i][1] = ang;
     self->last_fb[i][2] = thr;
-    if (found != 0U && self->fault[i] == 0U) {
-        self->fault[i] = found;
-        self->detect_s[i] = t_found;
+    if ((found & (uint8_t)~self->fault[i]) != 0U) {
+        /* a new kind (also on a stuck azimuth still used at its angle) */
+        if (self->fault[i] == 0U) {
+            self->detect_s[i] = t_found;
+        }
+        self->fault[i] |= found;
         self->n_detected++;
         self->ok &= ~((hf_thr_mask_t)1U << i);
-    } else if (found != 0U) {
-        self->fault[i] |= found;
     }
 }
 
@@ -248,7 +251,10 @@ hf_thr_mask_t hf_thrfault_step(hf_thrfault_t *self, const hf_thrfault_input_t *i
         if (!in->fb_new) {
             continue;
         }
-        if (!active || self->fault[i] != 0U) {
+        /* A thruster whose only fault is a stuck angle may still be commanded (at that angle,
+         * hf_controller_set_fixed_angle): its thrust and its feedback are still judged. */
+        const bool out = (self->fault[i] & (uint8_t)~HF_THRFAULT_STUCK_ANGLE) != 0U;
+        if (!active || out) {
             /* not commanded (or already out): keep the feedback for the frozen check only */
             self->t_stop[i] = self->t_follow[i] = self->t_angle[i] = HF_R(0.0);
             self->t_frozen[i] = HF_R(0.0);
@@ -264,6 +270,12 @@ hf_thr_mask_t hf_thrfault_step(hf_thrfault_t *self, const hf_thrfault_input_t *i
     if (in->fb_new) {
         self->have_fb = true;
         self->since_fb_s = HF_R(0.0);
+    }
+    self->stuck_only = 0U;
+    for (uint32_t i = 0; i < self->n_thr; ++i) {
+        if (self->fault[i] == (uint8_t)HF_THRFAULT_STUCK_ANGLE) {
+            self->stuck_only |= (hf_thr_mask_t)1U << i;
+        }
     }
     return self->ok;
 }

@@ -24,7 +24,9 @@
 ///     more than angle_tol_rad (a live drive always moves then).
 /// A condition must hold for `persist_s` (plus one time constant for the thrust conditions: the
 /// expected lag is a model, not the drive) before the fault is declared. Faults are latched
-/// (hf_thrfault_clear forgets them); a thruster with a fault is removed from `ok`. Feedback that is
+/// (hf_thrfault_clear forgets them); a thruster with a fault is removed from `ok`; one whose
+/// only fault is STUCK_ANGLE is in `stuck_only` and is still judged for the other kinds while
+/// it is commanded (a stuck azimuth used at its angle, docs/safety.md). Feedback that is
 /// not new (no newer sample) is not judged; timers hold.
 ///
 /// C99, no heap, no I/O; caller-owned state.
@@ -105,7 +107,12 @@ typedef struct {
     uint8_t fault[HF_MAX_THRUSTERS];      ///< HF_THRFAULT_* bits, latched
     hf_real_t detect_s[HF_MAX_THRUSTERS]; ///< time from the onset of the condition to detection
     hf_thr_mask_t ok;                     ///< thrusters without a latched fault
-    uint32_t n_detected;                  ///< faults declared since init
+    /// Thrusters whose only latched fault is STUCK_ANGLE: an azimuth among them can still be
+    /// used at the angle it reports (hf_controller_set_fixed_angle); while it is commanded its
+    /// thrust and feedback are still judged (STOPPED, NOT_FOLLOWING, FEEDBACK_FROZEN), its angle
+    /// no longer. A further fault takes it out of this mask.
+    hf_thr_mask_t stuck_only;
+    uint32_t n_detected; ///< faults declared since init
 } hf_thrfault_t;
 
 /// Defaults: persist 2 s, active 10 %, follow 50 % (at least 5 % of the rating), angle 5 deg,

@@ -762,7 +762,8 @@ typedef struct {
     double n[HF_MAX_THRUSTERS], thrust[HF_MAX_THRUSTERS], angle[HF_MAX_THRUSTERS];
     double fb_rpm[HF_MAX_THRUSTERS], fb_angle[HF_MAX_THRUSTERS], fb_thrust[HF_MAX_THRUSTERS];
     int fault_at; /* which thruster is faulty (-1 none) */
-    int kind;     /* 1 stop, 2 stuck angle, 3 a fifth of the thrust, 4 feedback frozen */
+    int kind;     /* 1 stop, 2 stuck angle, 3 a fifth of the thrust, 4 feedback frozen,
+                   * 5 stuck angle and announced FAILED (the drive says so: taken out) */
 } drives_t;
 
 static void drives_step(drives_t *d, const hf_vessel_t *v, const holdfast_thruster_command_t *c)
@@ -787,7 +788,7 @@ static void drives_step(drives_t *d, const hf_vessel_t *v, const holdfast_thrust
         }
         d->thrust[i] += (ts - d->thrust[i]) * (1.0 - exp(-0.5 / (double)t->time_const_s));
         const bool turns = t->type == HF_THR_AZIMUTH || t->type == HF_THR_MAIN_RUDDER;
-        if (turns && !(f && d->kind == 2)) {
+        if (turns && !(f && (d->kind == 2 || d->kind == 5))) {
             const double da = (double)t->angle_rate_rad_s * 0.5;
             /* full rotation: the short way round, as the plant does */
             const double e = remainder(c->angle_rad[i] - d->angle[i], 2.0 * PI);
@@ -812,6 +813,9 @@ static int enc_fb(uint8_t *buf, const drives_t *d, uint32_t n, int64_t k)
         f.rpm[i] = d->fb_rpm[i];
         f.angle_rad[i] = d->fb_angle[i];
         f.thrust_N[i] = d->fb_thrust[i];
+        if (d->kind == 5 && d->fault_at == (int)i) {
+            f.fault_flags[i] = HOLDFAST_THRUSTER_FEEDBACK_T_FAULT_FAILED;
+        }
     }
     return holdfast_thruster_feedback_t_encode(buf, 0, TM_BUF, &f);
 }
@@ -821,8 +825,16 @@ static int enc_fb(uint8_t *buf, const drives_t *d, uint32_t n, int64_t k)
 /// changing). Returns the detection time (-1 none); *others = the other thrusters' |thrust| sum
 /// at the end; *most_loaded = the most loaded thruster at the injection (sel 0: any, 1: an
 /// azimuth, 2: not the main propeller, which the allocation leaves idle when the set point moves).
+/* After the detection in fault_run: the largest |thrust| commanded to the faulty thruster, the
+ * largest difference between its commanded angle and the angle its drive is at (from 2 s
+ * after the detection), the largest |tau achieved - demand| (N, N, N m; 1 kN = 1 kN m / 1 m),
+ * and the largest thrust utilisation of the others. */
+static double g_fr_big_thrust, g_fr_angle_err, g_fr_tau_err[3], g_fr_util;
+
 static double fault_run(int kind, int sel, int big, double *others, int *most_loaded)
 {
+    g_fr_big_thrust = g_fr_angle_err = g_fr_util = 0.0;
+    g_fr_tau_err[0] = g_fr_tau_err[1] = g_fr_tau_err[2] = 0.0;
     assert_int_equal(hf_ctlapp_init(&g_app, &g_tanker, 0.5), HF_OK);
     static drives_t d;
     memset(&d, 0, sizeof(d));
@@ -851,7 +863,7 @@ static double fault_run(int kind, int sel, int big, double *others, int *most_lo
     }
     d.fault_at = kind > 0 ? big : -1;
     d.kind = kind;
-    if (kind == 2) {
+    if (kind == 2 || kind == 5) {
         /* stuck 60 degrees off the command (the plant's stuck angle takes a value too) */
         d.angle[big] = remainder(d.angle[big] + PI / 3.0, 2.0 * PI);
     }
@@ -863,10 +875,29 @@ static double fault_run(int kind, int sel, int big, double *others, int *most_lo
         meas_tick(k, 120.0, 0.0, PI + 0.0001 * (double)(k % 5));
         drives_step(&d, &g_tanker, &g_cmd);
         rx(HF_BRIDGE_RX_FEEDBACK, enc_fb(g_buf, &d, g_tanker.n_thrusters, k));
-        if (t_det < 0.0 && (g_st.available_mask & (1 << big)) == 0) {
+        if (t_det < 0.0 && ((g_st.available_mask & (1 << big)) == 0 || g_st.thr_fault[big] != 0)) {
             t_det = 0.5 * (double)(k - k0 + 1);
         }
         assert_command_within_ratings();
+        if (t_det > 0.0 && 0.5 * (double)(k - k0 + 1) > t_det + 2.0) {
+            g_fr_big_thrust = fmax(g_fr_big_thrust, fabs(g_cmd.thrust_N[big]));
+            if ((g_cmd.enabled_mask & (1 << big)) != 0) {
+                g_fr_angle_err = fmax(g_fr_angle_err,
+                                      fabs(remainder(g_cmd.angle_rad[big] - d.angle[big], 2 * PI)));
+            }
+            for (int j = 0; j < 3; ++j) {
+                g_fr_tau_err[j] =
+                    fmax(g_fr_tau_err[j], fabs(g_st.tau_alloc[j] - g_st.tau_demand[j]));
+            }
+            for (int i = 0; i < (int)g_tanker.n_thrusters; ++i) {
+                if (i != big) {
+                    const hf_thruster_cfg_t *t = &g_tanker.thr[i];
+                    const double r =
+                        g_cmd.thrust_N[i] >= 0 ? (double)t->max_fwd_N : (double)t->max_rev_N;
+                    g_fr_util = fmax(g_fr_util, r > 0 ? fabs(g_cmd.thrust_N[i]) / r : 0.0);
+                }
+            }
+        }
     }
     *others = 0.0;
     for (int i = 0; i < (int)g_tanker.n_thrusters; ++i) {
@@ -904,13 +935,40 @@ static void test_ctlapp__thruster_faults_found_from_feedback_and_reallocated(voi
         assert_true(t_det > 0.0 && t_det <= (kind == 4 ? 60.0 : 20.0));
         assert_int_equal(g_st.thr_fault[big], bits[kind]);
         assert_true((g_st.alarms & HOLDFAST_CONTROLLER_STATUS_T_ALARM_THRUSTER_FAULT) != 0);
-        assert_true(g_cmd.thrust_N[big] == 0.0 && (g_cmd.enabled_mask & (1 << big)) == 0);
         for (int i = 0; i < (int)g_tanker.n_thrusters; ++i) {
             if (i != big) {
                 assert_int_equal(g_st.thr_fault[i], 0); /* no other one blamed */
             }
         }
-        assert_true(others > others_healthy); /* re-allocated: the others took the load */
+        if (kind != 2) {
+            assert_true(g_cmd.thrust_N[big] == 0.0 && (g_cmd.enabled_mask & (1 << big)) == 0);
+            assert_true(others > others_healthy); /* re-allocated: the others took the load */
+            continue;
+        }
+        /* Stuck angle: the azimuth stays in use at the angle it is stuck at (its thrust along
+         * that angle only), the demand is still met; against the same fault with the drive
+         * announcing FAILED (taken out), the others carry less. */
+        const double big_thrust = g_fr_big_thrust, angle_err = g_fr_angle_err;
+        const double tau_err[3] = {g_fr_tau_err[0], g_fr_tau_err[1], g_fr_tau_err[2]};
+        const double util = g_fr_util;
+        assert_true((g_cmd.enabled_mask & (1 << big)) != 0 &&
+                    (g_st.available_mask & (1 << big)) != 0);
+        assert_true(g_app.fixed_mask == (hf_mask_t)(1U << big));
+        double others_removed = 0.0;
+        const double t_rm = fault_run(5, sel, big, &others_removed, &ml);
+        assert_true(t_rm > 0.0 && (g_cmd.enabled_mask & (1 << big)) == 0);
+        print_message("stuck angle, used at its angle: No.%d commanded up to %.0f kN at the angle "
+                      "it is stuck at (largest angle difference %.2f deg), tau achieved - demand "
+                      "at most [%.1f %.1f] kN [%.2f] MN m, the others' largest utilisation %.0f %% "
+                      "against %.0f %% with it taken out; the others' |thrust| %.0f kN (taken "
+                      "out: %.0f kN)\n",
+                      g_tanker.thr[big].id, big_thrust * 1e-3, angle_err * 180.0 / PI,
+                      tau_err[0] * 1e-3, tau_err[1] * 1e-3, tau_err[2] * 1e-6, 100.0 * util,
+                      100.0 * g_fr_util, others * 1e-3, others_removed * 1e-3);
+        assert_true(big_thrust > 0.02 * (double)g_tanker.thr[big].max_fwd_N);
+        assert_true(angle_err <= 1.5 * PI / 180.0);
+        assert_true(others < others_removed);
+        assert_true(util <= g_fr_util + 1e-9);
     }
 }
 

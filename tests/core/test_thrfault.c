@@ -344,12 +344,93 @@ static void test_thrfault__a_drive_running_down_at_a_restart_is_not_a_fault(void
     assert_int_equal(tf.ok, 0x3U);
 }
 
+/// A stuck azimuth used at its angle (the controller commands it there, with thrust): its only
+/// fault stays STUCK_ANGLE (in stuck_only) through an hour of DP-like thrust with noisy
+/// feedback, its angle is no longer judged, its thrust still is: when it then stops, STOPPED
+/// is added and it leaves stuck_only.
+static void test_thrfault__stuck_azimuth_in_use_is_still_judged_for_thrust(void **state)
+{
+    (void)state;
+    hf_thrfault_t tf;
+    hf_thrfault_config_t c;
+    assert_int_equal(hf_thrfault_config_default(&c), HF_OK);
+    assert_int_equal(hf_thrfault_init(&tf, &g_v, &c, (hf_real_t)(DT)), HF_OK);
+    static drive_t d[2];
+    memset(d, 0, sizeof d);
+    double sent_t[2] = {0.0, 0.0}, sent_a[2] = {0.0, 0.0};
+    const long warm = 600, used = 7200, stop_at = warm + 120 + used;
+    long detected = -1, stopped = -1;
+    for (long k = 0; k < stop_at + 120; ++k) {
+        double thr[2], ang;
+        dp_targets(k, thr, &ang);
+        if (k == warm) {
+            d[1].fault = F_STUCK_ANGLE;
+            d[1].angle_hold = d[1].angle;
+        }
+        if (k >= warm && detected < 0) {
+            ang = d[1].angle_hold + 90.0 * DEG;
+        }
+        const bool fixed = ((tf.stuck_only >> 1) & 1U) != 0U;
+        if (fixed) {
+            ang = d[1].fb[1];                            /* used at the angle it reports */
+            thr[1] = 150e3 * sin((double)k * DT / 30.0); /* forward and reverse */
+        }
+        if (k == stop_at) {
+            d[1].fault = F_STOP;
+        }
+        const hf_thr_mask_t usable = tf.ok | tf.stuck_only;
+        for (int i = 0; i < 2; ++i) {
+            const double a_target = i == 1 ? ang : 0.0;
+            command_toward(&d[i], &g_v.thr[i], ((usable >> i) & 1U) ? thr[i] : 0.0, a_target);
+            if (i == 1 && fixed) {
+                d[1].angle_cmd = ang; /* a fixed angle is commanded where it is */
+            }
+            sent_t[i] = ((usable >> i) & 1U) ? cmd_thrust(&d[i], &g_v.thr[i]) : 0.0;
+            sent_a[i] = d[i].angle_cmd;
+            drive_step(&d[i], &g_v.thr[i], 1.0);
+        }
+        hf_thrfault_input_t in;
+        memset(&in, 0, sizeof in);
+        for (int i = 0; i < 2; ++i) {
+            in.cmd_thrust_N[i] = (hf_real_t)sent_t[i];
+            in.cmd_angle_rad[i] = (hf_real_t)sent_a[i];
+            in.fb_rpm[i] = (hf_real_t)d[i].fb[0];
+            in.fb_angle_rad[i] = (hf_real_t)d[i].fb[1];
+            in.fb_thrust_N[i] = (hf_real_t)d[i].fb[2];
+        }
+        in.fb_new = true;
+        in.active = 0x3U & usable;
+        (void)hf_thrfault_step(&tf, &in);
+        assert_int_equal(tf.fault[0], 0);
+        if (detected < 0 && tf.fault[1] != 0) {
+            detected = k;
+            assert_int_equal(tf.fault[1], HF_THRFAULT_STUCK_ANGLE);
+        }
+        if (detected >= 0 && k < stop_at) {
+            assert_int_equal(tf.fault[1], HF_THRFAULT_STUCK_ANGLE);
+            assert_int_equal(tf.stuck_only, 1U << 1);
+        }
+        if (k >= stop_at && stopped < 0 && (tf.fault[1] & HF_THRFAULT_STOPPED) != 0) {
+            stopped = k;
+        }
+    }
+    assert_true(detected > 0 && stopped > 0);
+    printf("stuck azimuth in use at its angle: stuck found after %.1f s, then %.0f s of use "
+           "with no further fault; stopped found %.1f s after it stopped\n",
+           (double)(detected - warm + 1) * DT, (double)(stop_at - detected) * DT,
+           (double)(stopped - stop_at + 1) * DT);
+    assert_true((double)(stopped - stop_at + 1) * DT <= 10.0);
+    assert_int_equal(tf.stuck_only, 0U);
+    assert_int_equal(tf.ok & 2U, 0U);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_thrfault__healthy_drives_raise_nothing_in_hours),
         cmocka_unit_test(test_thrfault__stopped_drive_detected),
         cmocka_unit_test(test_thrfault__stuck_angle_detected),
+        cmocka_unit_test(test_thrfault__stuck_azimuth_in_use_is_still_judged_for_thrust),
         cmocka_unit_test(test_thrfault__not_following_detected),
         cmocka_unit_test(test_thrfault__frozen_feedback_detected),
         cmocka_unit_test(test_thrfault__latched_until_cleared_and_bad_input_refused),
