@@ -39,10 +39,12 @@ enum {
 /// provided by the counting allocator of the test build (tests/controller_app).
 unsigned long long hf_heap_calls(void);
 /// Ticks before the counting window starts (environment HF_HEAP_WARMUP_TICKS overrides: in real
-/// time the first ticks may come before the plant's traffic), and the window's length.
+/// time the first ticks may come before the plant's traffic), and the window's length
+/// (HF_HEAP_WINDOW_TICKS overrides: a shorter run, e.g. the CAN VM's, completes its window).
 #define HEAP_WARMUP_TICKS 100U
 #define HEAP_WINDOW_TICKS 10000U
 static uint32_t g_heap_warmup = HEAP_WARMUP_TICKS;
+static uint32_t g_heap_window = HEAP_WINDOW_TICKS;
 #endif
 
 typedef struct {
@@ -584,6 +586,10 @@ int main(int argc, char **argv)
     if (warm != NULL && atol(warm) > 0) {
         g_heap_warmup = (uint32_t)atol(warm);
     }
+    const char *win = getenv("HF_HEAP_WINDOW_TICKS");
+    if (win != NULL && atol(win) > 0) {
+        g_heap_window = (uint32_t)atol(win);
+    }
 #endif
     reported_t rep = {0U, 0U};
     unsigned long long heap0 = 0ULL, heap_calls = 0ULL;
@@ -650,7 +656,7 @@ int main(int argc, char **argv)
         } else if (g_app.count.ticks > g_heap_warmup && !heap_done) {
             heap_ticks = g_app.count.ticks - g_heap_warmup;
             heap_calls = hf_heap_calls() - heap0;
-            heap_done = heap_ticks >= HEAP_WINDOW_TICKS;
+            heap_done = heap_ticks >= g_heap_window;
         }
 #endif
         if (o.lockstep) {

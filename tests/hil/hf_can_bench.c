@@ -10,6 +10,10 @@
 ///                                   process reads, unpacks and sequence-checks them. One JSON
 ///                                   line: sent, dropped at the sender (ENOBUFS), received, lost
 ///                                   (counter gaps + frames never seen), refused, rates.
+///   hf_can_bench IFACE rate N FPS fd  the same with CAN FD (the sockets' cfg.fd and cfg.brs:
+///                                   struct canfd_frame, FDF + BRS, the same 8-byte frames; the
+///                                   interface needs MTU 72). The JSON line has "fd" and the
+///                                   payload bytes/s received.
 ///   hf_can_bench IFACE latency N    one process writes N frames, 1 ms apart, and reads each back
 ///                                   on its receive socket: latency = the socket's receive
 ///                                   timestamp - CLOCK_REALTIME just before the write. One JSON
@@ -19,6 +23,7 @@
 #include <math.h>
 #include <poll.h>
 #include <signal.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -31,6 +36,8 @@
 #include "hf_can_socket.h"
 
 enum { N_IDS = 16 };
+
+static bool g_fd; ///< CAN FD frames (the trailing "fd" argument)
 
 static int64_t now_ns(clockid_t c)
 {
@@ -76,8 +83,8 @@ static int open_pair(const char *ifc, hf_can_socket_t *tx, hf_can_socket_t *rx)
     for (uint32_t i = 0; i < N_IDS; ++i) {
         ids[i] = HF_CAN_ID_THR_CMD + i;
     }
-    hf_can_socket_config_t ct = {ifc, false, NULL, 0, false, 0};
-    hf_can_socket_config_t cr = {ifc, true, ids, N_IDS, true, 0};
+    hf_can_socket_config_t ct = {ifc, false, NULL, 0, false, 0, g_fd, g_fd};
+    hf_can_socket_config_t cr = {ifc, true, ids, N_IDS, true, 0, g_fd, g_fd};
     if (tx != NULL && hf_can_socket_open(tx, &ct, NULL) != HF_CAN_SOCK_OK) {
         (void)fprintf(stderr, "hf_can_bench: tx socket on %s: %s\n", ifc, strerror(tx->last_errno));
         return -1;
@@ -94,6 +101,7 @@ typedef struct {
     uint64_t refused;
     uint64_t lost;
     uint64_t repeats;
+    uint64_t fd_frames;
     int64_t first_ns;
     int64_t last_ns;
 } rx_result_t;
@@ -132,6 +140,7 @@ static void receiver(const char *ifc, int out_fd, int ready_fd)
             r.first_ns = r.received ? r.first_ns : t;
             r.last_ns = t;
             ++r.received;
+            r.fd_frames += rx.last_rx_fd ? 1u : 0u;
             if (hf_can_unpack_thr_cmd(&f, &c) != HF_CAN_OK ||
                 hf_can_seq_check(&seq[c.thruster], c.counter) != HF_CAN_OK) {
                 ++r.refused;
@@ -197,15 +206,17 @@ static int run_rate(const char *ifc, uint64_t n, double fps)
     // frames written but never read: their counters' gaps count only the ones between two
     // received frames, so missing ones are counted from the totals
     const uint64_t missing = sent > r.received ? sent - r.received : 0;
-    (void)printf("{\"mode\": \"rate\", \"frames\": %llu, \"target_fps\": %.0f, \"sent\": %llu, "
-                 "\"dropped_at_sender\": %u, \"received\": %llu, \"missing\": %llu, "
-                 "\"counter_gaps\": %llu, \"refused\": %llu, \"tx_s\": %.6f, \"tx_fps\": %.1f, "
-                 "\"rx_s\": %.6f, \"rx_fps\": %.1f}\n",
-                 (unsigned long long)n, fps, (unsigned long long)sent, tx.counters.tx_dropped,
-                 (unsigned long long)r.received, (unsigned long long)missing,
+    const double rx_fps = rx_s > 0 ? (double)r.received / rx_s : 0.0;
+    (void)printf("{\"mode\": \"rate\", \"fd\": %s, \"frames\": %llu, \"target_fps\": %.0f, "
+                 "\"sent\": %llu, \"dropped_at_sender\": %u, \"tx_errors\": %u, \"received\": "
+                 "%llu, \"received_fd\": %llu, \"missing\": %llu, \"counter_gaps\": %llu, "
+                 "\"refused\": %llu, \"tx_s\": %.6f, \"tx_fps\": %.1f, \"rx_s\": %.6f, "
+                 "\"rx_fps\": %.1f, \"rx_payload_bytes_s\": %.0f}\n",
+                 g_fd ? "true" : "false", (unsigned long long)n, fps, (unsigned long long)sent,
+                 tx.counters.tx_dropped, tx.counters.tx_errors, (unsigned long long)r.received,
+                 (unsigned long long)r.fd_frames, (unsigned long long)missing,
                  (unsigned long long)r.lost, (unsigned long long)r.refused, tx_s,
-                 tx_s > 0 ? (double)sent / tx_s : 0.0, rx_s,
-                 rx_s > 0 ? (double)r.received / rx_s : 0.0);
+                 tx_s > 0 ? (double)sent / tx_s : 0.0, rx_s, rx_fps, rx_fps * 8.0);
     hf_can_socket_close(&tx);
     return 0;
 }
@@ -287,7 +298,11 @@ static long long parse_count(const char *s)
 
 int main(int argc, char **argv)
 {
-    if (argc >= 5 && strcmp(argv[2], "rate") == 0) {
+    if (argc == 6 && strcmp(argv[5], "fd") == 0) {
+        g_fd = true;
+        --argc;
+    }
+    if (argc == 5 && strcmp(argv[2], "rate") == 0) {
         const long long n = parse_count(argv[3]);
         char *end = NULL;
         errno = 0;
@@ -299,7 +314,7 @@ int main(int argc, char **argv)
         }
         return run_rate(argv[1], (uint64_t)n, fps);
     }
-    if (argc >= 4 && strcmp(argv[2], "latency") == 0) {
+    if (argc == 4 && strcmp(argv[2], "latency") == 0) {
         const long long n = parse_count(argv[3]);
         if (n <= 0) {
             (void)fprintf(stderr, "hf_can_bench: latency N: N a whole number > 0\n");
@@ -307,6 +322,6 @@ int main(int argc, char **argv)
         }
         return run_latency(argv[1], (uint64_t)n);
     }
-    (void)fprintf(stderr, "usage: hf_can_bench IFACE rate N FPS | IFACE latency N\n");
+    (void)fprintf(stderr, "usage: hf_can_bench IFACE rate N FPS [fd] | IFACE latency N\n");
     return 2;
 }
