@@ -66,14 +66,25 @@ PAPER_STD = {1: {"surge": (4.90, 2.26), "sway": (4.24, 0.00), "yaw": (0.83, 0.00
                  "dist": (6.22, 1.81)}}
 PAPER_ENV3_MAXDIST = (45.4, 10.27)
 
+# Diagnostics (docs/validation.md): the paper-simulation Env-I cell at other significant wave
+# heights (Tp 8.64 s kept), and the model test's gust setting against the alternatives.
+HS_SENSITIVITY = (2.0, 3.5, 5.0)
+_GUST_LINES = r"^gust_spectrum = .*\ngust_transverse_ratio = .*$"
+GUST_SENSITIVITY = (
+    ("none", [(_GUST_LINES, "")]),  # steady wind: the model test as the last campaign ran it
+    ("npd_longitudinal", [(_GUST_LINES, 'gust_spectrum = "npd"\ngust_transverse_ratio = 0')]),
+    ("davenport", [(_GUST_LINES, 'gust_spectrum = "davenport"\ngust_transverse_ratio = 0.8')]),
+)
+
 
 # ---- run specifications -----------------------------------------------------------------------
 class Run:
     """One tools/sim run: a generated scenario (base file + seed, vessel, extra failures)."""
 
     def __init__(self, name, base, vessel=None, seed=1, warmup=3600.0, window=10800.0,
-                 extra="", ki=None, group=""):
+                 extra="", ki=None, group="", subs=()):
         self.name, self.base, self.vessel, self.seed = name, base, vessel, seed
+        self.subs = list(subs)  # (regex, replacement) on the scenario text, each must match once
         self.warmup, self.window, self.extra, self.ki, self.group = warmup, window, extra, ki, group
         self.summary = None
         self.error = None
@@ -83,6 +94,10 @@ class Run:
         text = open(self.base).read()
         text = re.sub(r'^name = ".*"$', f'name = "{self.name}"', text, count=1, flags=re.M)
         text = re.sub(r"^seed = \d+$", f"seed = {self.seed}", text, count=1, flags=re.M)
+        for pat, rep in self.subs:
+            text, n = re.subn(pat, rep, text, count=1, flags=re.M)
+            if n != 1:
+                raise ValueError(f"{self.name}: {pat!r} not found in {self.base}")
         vessel = self.vessel or os.path.normpath(os.path.join(
             os.path.dirname(self.base),
             re.search(r'^vessel = "(.*)"$', text, flags=re.M).group(1)))
@@ -136,6 +151,12 @@ def plan_runs(a):
     for e in (2, 3):  # the reading of the model test's printed yaw K_I
         runs.append(Run(f"yawki_mtest_env{e}_wsf_s1", scen("mtest", e, "wsf"),
                         ves("tanker_mtest_yawki_kNm"), seed=1, group="yawki"))
+    for hs in HS_SENSITIVITY:  # which Hs with our QTF gives the paper simulation's motion
+        runs.append(Run(f"hs{hs:g}_psim_env1_all".replace(".", "p"), scen("psim", 1, "all"),
+                        subs=[(r"^hs_m = .*$", f"hs_m = {hs:g}")], group="hs"))
+    for name, subs in GUST_SENSITIVITY:  # the model test's gust setting against alternatives
+        runs.append(Run(f"gust_{name}_mtest_env1_all_s1", scen("mtest", 1, "all"), seed=1,
+                        subs=subs, group="gust"))
     runs.append(Run("warmup2h_psim_env1_all", scen("psim", 1, "all"), warmup=7200.0,
                     group="warmup"))
     runs.append(Run("warmup2h_mtest_env1_all_s1", scen("mtest", 1, "all"), seed=1, warmup=7200.0,
@@ -148,7 +169,8 @@ def plan_runs(a):
     runs.append(Run("derate_mtest_env1_no6_s1", scen("mtest", 1, "no6"), seed=1, extra=extra,
                     group="derate"))
     # the longest first (the model-test runs cost the most wall time), for the pool's balance
-    order = ("warmup", "derate", "mtest", "yawki", "yaw", "psim", "psim_printed", "search")
+    order = ("warmup", "derate", "mtest", "gust", "yawki", "yaw", "hs", "psim", "psim_printed",
+             "search")
     return sorted(runs, key=lambda r: order.index(r.group))
 
 
@@ -472,8 +494,11 @@ def write_doc(a, runs, wall_s, doc_path):
     dirty_note = (" with uncommitted changes in the working tree under: " +
                   ", ".join(sorted({p.split("/")[0] for p in dirty}))) if dirty else ""
     try:  # a build made from a clean export of a commit says so in this file
-        src = open(os.path.join(a.build, "HF_SOURCE_COMMIT")).read().strip()
-        binaries = f"hf-plant and hf-controller built from a clean export of commit `{src[:12]}`; "
+        # first line: the commit; further lines: any documented difference from it
+        src = open(os.path.join(a.build, "HF_SOURCE_COMMIT")).read().strip().split("\n")
+        binaries = (f"hf-plant and hf-controller built from a clean export of commit "
+                    f"`{src[0][:12]}`" + "".join(f" {x.strip()}" for x in src[1:] if x.strip())
+                    + "; ")
     except OSError:
         binaries = f"hf-plant and hf-controller from {os.path.relpath(a.build, ROOT)}; "
     seen = sorted(ok, key=lambda r: r.summary.get("created_utc") or "")

@@ -9,7 +9,11 @@ usage: python3 -m hfsim.validate_configs [--check]   (--check: exit 1 if a file 
 measurements (sensor_noise = false; the EKF still runs, on exact data), the searched integral
 gain (vessel tanker_psim_ki_tuned.toml). "Paper model test" (mtest): 1st-order motion, sensor
 noise, the EKF, the plant's thruster lag and slew, the model test's integral gains
-(tanker_mtest.toml). tools/validate changes only the seed and the vessel of these files.
+(tanker_mtest.toml), and a gusting wind: the NPD (ISO 19901-1) spectrum on the mean wind with a
+transverse gust of 0.8 its standard deviation (IEC 61400-1's lateral-to-longitudinal ratio),
+MTEST_GUST. The paper simulation keeps the steady wind the paper had.
+tools/validate changes only the seed and the vessel of these files (and, for its sensitivity
+runs, the lines it names).
 """
 import os
 import re
@@ -28,6 +32,11 @@ TABLE2_KI = (5.1e2, 7.6e2, 3.6e6)
 # "Integral gain search"): the Env-I paper-simulation mean BLS surge at this factor is the
 # model test's -0.42 m. tools/validate re-runs the search and reports its own factor beside it.
 KI_TUNED_FACTOR = 3.66
+
+# The model test's wind turbulence (docs/plant-model.md "Wind gusts"): a standard
+# parameterisation, not tuned to the basin: the NPD spectrum for the 1-hour mean wind at 10 m
+# and the lateral gust at 0.8 of the longitudinal one's standard deviation (IEC 61400-1).
+MTEST_GUST = {"gust_spectrum": "npd", "gust_transverse_ratio": 0.8}
 
 VESSELS = {
     # name: (header comment, {key: value line}, name field)
@@ -102,8 +111,13 @@ def scenario_text(kind, env, case):
                 "data), tuned K_I")
     else:
         t = re.sub(r"^seed = (\d+)$", r"seed = \1\nsensor_noise = true", t, count=1, flags=re.M)
+        gust = "".join(f"\n{k} = {fmt(v)}" for k, v in MTEST_GUST.items())
+        t, n = re.subn(r"^(\[environment\.wind\]\nspeed_m_s = .*\nfrom_deg = .*)$",
+                       lambda m: m.group(1) + gust, t, count=1, flags=re.M)
+        if n != 1:
+            raise ValueError(f"{name}: [environment.wind] speed_m_s / from_deg not found")
         what = ("paper model test: 1st-order motion, sensor noise, EKF, thruster lag and slew, "
-                "the model test's K_I and T_I")
+                "the model test's K_I and T_I, NPD wind gusts with a transverse gust")
     t = re.sub(r'^description = "(.*)"$', lambda m: f'description = "{m.group(1)}; {what}"', t,
                count=1, flags=re.M)
     hdr = (f"# holdfast validation scenario {name}: {what}.\n"
