@@ -76,6 +76,7 @@ hf_status_t hf_ctlapp_init(hf_ctlapp_t *a, const hf_vessel_t *v, hf_real_t dt_s)
     a->acc_sim_us = -1;
     a->cand_seq = -1;
     a->last_heading = (double)NAN;
+    a->hdg_q = (double)INFINITY;
     a->dr_limit_s = hf_ctlapp_dead_reckoning_s(v);
     a->tokens = ((hf_real_t)(HF_CTLAPP_MISSION_BURST));
     a->all = v->n_thrusters >= 32U ? 0xffffffffU : (((hf_mask_t)1U << v->n_thrusters) - 1U);
@@ -176,26 +177,43 @@ static int order_check(hf_ctlapp_t *a, const hf_bridge_meas_t *m)
 /// A compass repeating its previous fresh value bit for bit HF_CTLAPP_HEADING_FROZEN_N times
 /// in a row while the vessel turned meanwhile by more than HF_CTLAPP_HEADING_FROZEN_TURN_RAD
 /// (the rate gyro's yaw rate integrated, or the estimate's without a gyro), or while the
-/// estimator's gate rejected it, is frozen: its heading is taken out (a fix is fused as a
-/// position only) until the value changes. A steady vessel with a steady compass is not
-/// frozen: nothing is lost there. (A slow freeze stays under the gate: the filter would
-/// follow it; see docs/safety.md.)
+/// estimator's gate rejected it, is frozen (the turn rule). Without a turn (a vessel at rest or
+/// drifting slowly, no gyro: the estimate follows the frozen value, the gate stays quiet) the
+/// still rule: a compass whose noise dithers its output (its resolution, the smallest change
+/// seen, at most HF_CTLAPP_HEADING_DITHER times its noise, estimated from the motion-compensated
+/// changes of its healthy values) does not repeat one value for HF_CTLAPP_HEADING_STILL_S
+/// (and HF_CTLAPP_HEADING_STILL_N samples): one that does is frozen. A coarser compass (or a
+/// noise-free one) disarms the still rule by itself: at rest it repeats legitimately. A frozen
+/// heading is taken out (a fix is fused as a position only) until the value changes.
+/// docs/safety.md section 4 gives the false-alarm figures.
 static void heading_check(hf_ctlapp_t *a, hf_bridge_meas_t *m)
 {
     if (!m->heading_valid) {
         return;
     }
     const double h = (double)m->heading_rad;
+    double r = 0.0;
+    if (m->yaw_rate_valid) {
+        r = (double)m->yaw_rate_rad_s;
+    } else if (a->out_valid && a->out.st.ready) {
+        r = (double)a->out.st.est.nu[2];
+    }
+    const double dt_s = (double)(m->sim_time_us - a->heading_last_us) * 1e-6;
+    const bool dt_ok = isfinite(a->last_heading) && dt_s > 0.0 && dt_s < 60.0;
+    if (dt_ok && !a->heading_frozen) {
+        /* the healthy compass's resolution and noise (the still rule's arming) */
+        const double d = remainder(h - a->last_heading, 2.0 * 3.14159265358979323846);
+        const double e = d - r * dt_s; /* the change the motion does not explain */
+        a->hdg_d2 =
+            a->hdg_n == 0U ? e * e : a->hdg_d2 + (e * e - a->hdg_d2) / HF_CTLAPP_HEADING_STAT_N;
+        a->hdg_n++;
+        if (d != 0.0 && fabs(d) < a->hdg_q) {
+            a->hdg_q = fabs(d);
+        }
+    }
     if (h == a->last_heading) {
         a->heading_same++;
-        double r = 0.0;
-        if (m->yaw_rate_valid) {
-            r = (double)m->yaw_rate_rad_s;
-        } else if (a->out_valid && a->out.st.ready) {
-            r = (double)a->out.st.est.nu[2];
-        }
-        const double dt_s = (double)(m->sim_time_us - a->heading_last_us) * 1e-6;
-        if (dt_s > 0.0 && dt_s < 60.0) {
+        if (dt_ok) {
             a->heading_turn_rad += r * dt_s;
         }
     } else {
@@ -203,12 +221,21 @@ static void heading_check(hf_ctlapp_t *a, hf_bridge_meas_t *m)
         a->heading_gated = false;
         a->heading_frozen = false;
         a->heading_turn_rad = 0.0;
+        a->heading_run_us = m->sim_time_us;
     }
     a->last_heading = h;
     a->heading_last_us = m->sim_time_us;
     if (a->heading_same >= HF_CTLAPP_HEADING_FROZEN_N &&
         (a->heading_gated || fabs(a->heading_turn_rad) > HF_CTLAPP_HEADING_FROZEN_TURN_RAD)) {
         a->heading_frozen = true;
+    }
+    const double sigma = sqrt(0.5 * a->hdg_d2);
+    const bool armed = a->hdg_n >= HF_CTLAPP_HEADING_STAT_MIN && sigma > 0.0 &&
+                       a->hdg_q <= HF_CTLAPP_HEADING_DITHER * sigma;
+    if (!a->heading_frozen && armed && a->heading_same + 1U >= HF_CTLAPP_HEADING_STILL_N &&
+        (double)(m->sim_time_us - a->heading_run_us) * 1e-6 >= HF_CTLAPP_HEADING_STILL_S) {
+        a->heading_frozen = true;
+        a->count.heading_still++;
     }
     if (a->heading_frozen) {
         a->count.meas_rej[REJ_HEADING_FROZEN]++;

@@ -56,6 +56,18 @@ extern "C" {
 /// not fused until it changes.
 #define HF_CTLAPP_HEADING_FROZEN_N        10U
 #define HF_CTLAPP_HEADING_FROZEN_TURN_RAD (0.5 * 3.14159265358979323846 / 180.0)
+/// The still rule (no turn needed, no gyro needed): a compass whose output dithers (its
+/// resolution, the smallest change between two of its fresh values, at most
+/// HF_CTLAPP_HEADING_DITHER times its noise, estimated as the RMS over about
+/// HF_CTLAPP_HEADING_STAT_N samples of the changes the yaw rate does not explain, divided by
+/// sqrt 2; armed after HF_CTLAPP_HEADING_STAT_MIN samples) that repeats one value bit for bit
+/// for HF_CTLAPP_HEADING_STILL_S and at least HF_CTLAPP_HEADING_STILL_N fresh samples is
+/// frozen. docs/safety.md section 4 gives the false-alarm probability.
+#define HF_CTLAPP_HEADING_STILL_S  10.0
+#define HF_CTLAPP_HEADING_STILL_N  20U
+#define HF_CTLAPP_HEADING_DITHER   0.25
+#define HF_CTLAPP_HEADING_STAT_N   1000.0
+#define HF_CTLAPP_HEADING_STAT_MIN 100U
 /// The dead-reckoning alarm (ALARM_DEAD_RECKONING) is raised this long after the last fused
 /// position fix, s.
 #define HF_CTLAPP_DR_FLAG_S 3.0
@@ -95,6 +107,7 @@ typedef struct {
     uint32_t clamped;          ///< command values the final clamp had to correct (expected 0)
     uint32_t catchup_ticks;    ///< lockstep: predict-only core ticks for unpublished measurements
     uint32_t fixed_angle_sets; ///< stuck azimuths given (or moved to) a fixed angle in the core
+    uint32_t heading_still;    ///< compass freezes found by the still rule (no turn needed)
 } hf_ctlapp_counters_t;
 
 /// Timing of the tick, from the loop (hf_rt), for HF_STATUS.
@@ -139,6 +152,10 @@ typedef struct {
     double heading_turn_rad;     ///< yaw rate integrated over that repetition, rad
     int64_t heading_last_us;     ///< sim time of the previous fresh compass value
     bool heading_frozen;
+    int64_t heading_run_us; ///< sim time of the first sample of the current repetition
+    double hdg_d2;          ///< still rule: mean square of the unexplained changes, rad^2
+    double hdg_q;           ///< still rule: smallest nonzero change seen, rad (resolution)
+    uint32_t hdg_n;         ///< still rule: changes that went into hdg_d2
     hf_bridge_fb_t fb;
     bool have_fb;
     bool fb_new;                            ///< feedback received since the last tick

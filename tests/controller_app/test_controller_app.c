@@ -972,6 +972,134 @@ static void test_ctlapp__thruster_faults_found_from_feedback_and_reallocated(voi
     }
 }
 
+/* ---- the still rule: a compass freeze with no turn and no gyro ---------------------------- */
+
+static uint64_t g_crng = 0x9E3779B97F4A7C15ULL;
+
+static double c_urand(void)
+{
+    g_crng ^= g_crng << 13;
+    g_crng ^= g_crng >> 7;
+    g_crng ^= g_crng << 17;
+    return ((double)(g_crng >> 11) + 0.5) / 9007199254740992.0;
+}
+
+static double c_gauss(void)
+{
+    return sqrt(-2.0 * log(c_urand())) * cos(2.0 * PI * c_urand());
+}
+
+/// The app on vessel v at 2 Hz (lockstep), DP at its position (tanker) or IDLE (ROV), fed a
+/// compass of noise sigma_deg quantised to q_deg (0: not quantised) on a heading drifting by
+/// +-0.2 deg over 10 min, for `hours`; frozen at `freeze_s` (< 0: never). Returns the time
+/// from the freeze to the alarm (-1: none); *early = alarms raised before the freeze;
+/// *rep = the fraction of fresh values equal to the previous one (before the freeze).
+static double compass_run(const hf_vessel_t *v, bool dp, double sigma_deg, double q_deg,
+                          double hours, double freeze_s, int *early, double *rep)
+{
+    assert_int_equal(hf_ctlapp_init(&g_app, v, 0.5), HF_OK);
+    if (dp) {
+        rx(HF_BRIDGE_RX_SETPOINT,
+           tm_setpoint(g_buf, HOLDFAST_SETPOINT_T_MODE_DP, NAN, NAN, NAN, NAN));
+    }
+    const int64_t n = (int64_t)(hours * 7200.0);
+    double psi_frozen = NAN, prev = NAN, t_det = -1.0;
+    long same = 0, pairs = 0;
+    *early = 0;
+    for (int64_t k = 0; k < n; ++k) {
+        const double t = 0.5 * (double)k;
+        double psi_deg = 180.0 + 0.2 * sin(2.0 * PI * t / 600.0) + sigma_deg * c_gauss();
+        if (q_deg > 0.0) {
+            psi_deg = q_deg * floor(psi_deg / q_deg + 0.5);
+        }
+        double psi = psi_deg * PI / 180.0;
+        if (freeze_s >= 0.0 && t >= freeze_s) {
+            if (isnan(psi_frozen)) {
+                psi_frozen = prev;
+            }
+            psi = psi_frozen;
+        } else {
+            pairs += k > 0;
+            same += k > 0 && psi == prev;
+        }
+        prev = psi;
+        meas_tick(k, 120.0, 0.0, psi);
+        const bool alarm = (g_st.alarms & HOLDFAST_CONTROLLER_STATUS_T_ALARM_HEADING_FROZEN) != 0;
+        if (alarm && (freeze_s < 0.0 || t < freeze_s)) {
+            (*early)++;
+        }
+        if (alarm && freeze_s >= 0.0 && t >= freeze_s && t_det < 0.0) {
+            t_det = t - freeze_s + 0.5; /* the first frozen sample is at freeze_s - 0.5 s */
+        }
+        assert_command_within_ratings_of(v);
+    }
+    *rep = pairs > 0 ? (double)same / (double)pairs : 0.0;
+    return t_det;
+}
+
+static bool still_armed(void)
+{
+    const double sigma = sqrt(0.5 * g_app.hdg_d2);
+    return g_app.hdg_n >= HF_CTLAPP_HEADING_STAT_MIN && sigma > 0.0 &&
+           g_app.hdg_q <= HF_CTLAPP_HEADING_DITHER * sigma;
+}
+
+static void
+test_ctlapp__slow_compass_freeze_without_a_gyro_caught_and_healthy_compasses_quiet(void **state)
+{
+    (void)state;
+    int early = 0;
+    double rep = 0.0;
+    /* frozen at rest, no gyro: caught by the still rule within its 10 s */
+    const double t1 = compass_run(&g_tanker, true, 0.05, 0.0, 0.5, 900.0, &early, &rep);
+    print_message("tanker compass 0.05 deg, frozen at rest (no gyro): caught %.1f s after it "
+                  "froze (still rule %u)\n",
+                  t1, g_app.count.heading_still);
+    assert_int_equal(early, 0);
+    assert_true(t1 > 0.0 && t1 <= HF_CTLAPP_HEADING_STILL_S + 0.5);
+    assert_true(g_app.count.heading_still == 1U);
+    assert_true(g_st.dead_reckoning_s == 0.0); /* the position still fused */
+    const double t2 = compass_run(&g_tanker, true, 0.05, 0.01, 0.5, 900.0, &early, &rep);
+    print_message("tanker compass 0.05 deg quantised to 0.01 deg, frozen at rest: caught %.1f s "
+                  "after it froze\n",
+                  t2);
+    assert_int_equal(early, 0);
+    assert_true(t2 > 0.0 && t2 <= HF_CTLAPP_HEADING_STILL_S + 0.5);
+    const double t3 = compass_run(&g_rov, false, 0.5, 0.1, 0.5, 900.0, &early, &rep);
+    print_message("ROV compass 0.5 deg quantised to 0.1 deg, frozen at rest: caught %.1f s after "
+                  "it froze\n",
+                  t3);
+    assert_int_equal(early, 0);
+    assert_true(t3 > 0.0 && t3 <= HF_CTLAPP_HEADING_STILL_S + 0.5);
+
+    /* 4 h of healthy compasses: nothing raised; a compass coarser than its noise disarms it */
+    static const struct {
+        const char *name;
+        bool rov;
+        double sigma, q;
+        bool armed;
+    } cases[] = {
+        {"tanker 0.05 deg, not quantised", false, 0.05, 0.0, true},
+        {"tanker 0.05 deg, quantised to 0.01 deg", false, 0.05, 0.01, true},
+        {"tanker 0.05 deg, quantised to 0.1 deg", false, 0.05, 0.1, false},
+        {"tanker 0.01 deg, quantised to 0.1 deg", false, 0.01, 0.1, false},
+        {"ROV 0.5 deg, quantised to 0.1 deg", true, 0.5, 0.1, true},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+        const double t = compass_run(cases[c].rov ? &g_rov : &g_tanker, !cases[c].rov,
+                                     cases[c].sigma, cases[c].q, 4.0, -1.0, &early, &rep);
+        print_message("4 h healthy, %-40s: %d alarms, still rule %s, repeats %.4f of the "
+                      "samples, resolution seen %.4f deg, noise seen %.4f deg\n",
+                      cases[c].name, early, still_armed() ? "armed" : "disarmed", rep,
+                      g_app.hdg_q * 180.0 / PI, sqrt(0.5 * g_app.hdg_d2) * 180.0 / PI);
+        assert_true(t < 0.0);
+        assert_int_equal(early, 0);
+        assert_int_equal(g_app.count.heading_still, 0);
+        assert_int_equal(g_st.n_meas_rejected[HOLDFAST_CONTROLLER_STATUS_T_REJ_HEADING_FROZEN], 0);
+        assert_true(still_armed() == cases[c].armed);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -987,6 +1115,8 @@ int main(void)
             test_ctlapp__mission_flood_rate_limited_and_bad_missions_refused_with_reason),
         cmocka_unit_test(test_ctlapp__position_loss_dead_reckons_then_the_safe_behaviour),
         cmocka_unit_test(test_ctlapp__frozen_compass_in_a_turn_is_taken_out),
+        cmocka_unit_test(
+            test_ctlapp__slow_compass_freeze_without_a_gyro_caught_and_healthy_compasses_quiet),
         cmocka_unit_test(test_ctlapp__thruster_faults_found_from_feedback_and_reallocated),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
