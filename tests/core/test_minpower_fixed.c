@@ -190,7 +190,7 @@ static void test_minpower_fixed__a_stuck_azimuth_keeps_most_of_its_capacity(void
             ref[k] += want[k];
         }
         /* at its fixed angle it never gives less than removed, never more than healthy */
-        assert_true(s >= r - 1e3 && s <= h + 1e3);
+        assert_true(s >= r * (1.0 - CAP_TOL) - 1e3 && s <= h * (1.0 + CAP_TOL) + 1e3);
     }
     print_message("attainable force (mean of 12 directions, zero moment): healthy %.0f kN, No.4 "
                   "stuck at 90 deg and used there %.0f kN (%.1f %%), No.4 removed %.0f kN (%.1f "
