@@ -211,6 +211,9 @@ hf_status_t hf_guid_set_track(hf_guid_t *self, const hf_waypoint_t *wp, uint32_t
     if (n > HF_GUID_MAX_WP) {
         return HF_E_CAPACITY;
     }
+    /* `loop unroll` (here and below) is for Frama-C EVA (docs/eva.md): each waypoint is then
+     * checked and copied on its own, not as a merge of all of them. */
+    /*@ loop unroll HF_GUID_MAX_WP; */
     for (uint32_t i = 0; i < n; ++i) {
         if (!hf_isfinite(wp[i].x_m) || !hf_isfinite(wp[i].y_m) || !hf_isfinite(wp[i].psi_rad) ||
             !hf_isfinite(wp[i].z_m) || !hf_isfinite(wp[i].speed_m_s) ||
@@ -219,6 +222,7 @@ hf_status_t hf_guid_set_track(hf_guid_t *self, const hf_waypoint_t *wp, uint32_t
             return HF_E_ARG;
         }
     }
+    /*@ loop unroll HF_GUID_MAX_WP; */
     for (uint32_t i = 0; i < n; ++i) {
         self->wp[i] = wp[i];
         self->wp[i].psi_rad = hf_wrap_pi(wp[i].psi_rad);

@@ -18,6 +18,7 @@
 void eva_hf_ekf_step(void);
 void eva_hf_guid_step_dp(void);
 void eva_hf_guid_step_track(void);
+void eva_hf_guid_step_track_ticks(void);
 void eva_hf_alloc_step_tanker(void);
 void eva_hf_alloc_step_rov(void);
 void eva_hf_cfgmat(void);
@@ -79,16 +80,38 @@ static bool guid_setup(void)
     return true;
 }
 
+static void guid_input(hf_guid_input_t *in)
+{
+    in->eta[0] = EVA_REAL(-EVA_POS_M, EVA_POS_M);
+    in->eta[1] = EVA_REAL(-EVA_POS_M, EVA_POS_M);
+    in->eta[2] = EVA_REAL(-EVA_ANGLE_RAD, EVA_ANGLE_RAD);
+    in->z_m = EVA_REAL(0.0, EVA_DEPTH_M);
+}
+
+/* Two ticks, each with any input. */
 static void guid_tick(void)
 {
-    hf_guid_input_t in;
-    in.eta[0] = EVA_REAL(-EVA_POS_M, EVA_POS_M);
-    in.eta[1] = EVA_REAL(-EVA_POS_M, EVA_POS_M);
-    in.eta[2] = EVA_REAL(-EVA_ANGLE_RAD, EVA_ANGLE_RAD);
-    in.z_m = EVA_REAL(0.0, EVA_DEPTH_M);
     hf_guid_output_t out;
+    hf_guid_input_t in;
+    guid_input(&in);
     hf_guid_step(&g_guid, &in, &out);
+    guid_input(&in);
     hf_guid_step(&g_guid, &in, &out);
+}
+
+/* Any number of ticks, each with any input: a loop that Eva does not unroll, so its fixpoint
+ * holds after every tick. */
+static void guid_ticks(void)
+{
+    hf_guid_output_t out;
+    /* The leg counter's bound (< HF_GUID_MAX_WP, kept by hf_guid_step's test against n_wp) as
+     * a widening threshold: a hint of where to widen to, which Eva then proves or not. */
+    /*@ loop widen_hints g_guid.leg, (unsigned)(HF_GUID_MAX_WP - 1); */
+    do {
+        hf_guid_input_t in;
+        guid_input(&in);
+        hf_guid_step(&g_guid, &in, &out);
+    } while (EVA_BOOL());
 }
 
 void eva_hf_guid_step_dp(void)
@@ -100,13 +123,13 @@ void eva_hf_guid_step_dp(void)
                                   EVA_REAL(-EVA_ANGLE_RAD, EVA_ANGLE_RAD)};
     (void)hf_guid_set_point(&g_guid, sp);
     (void)hf_guid_set_depth(&g_guid, EVA_REAL(0.0, EVA_DEPTH_M));
-    guid_tick();
+    guid_ticks();
 }
 
-void eva_hf_guid_step_track(void)
+static bool guid_track_setup(void)
 {
     if (!guid_setup()) {
-        return;
+        return false;
     }
     hf_waypoint_t wp[HF_GUID_MAX_WP];
     /*@ loop unroll 64; */ /* the driver fills every element (Eva sees them all) */
@@ -117,8 +140,22 @@ void eva_hf_guid_step_track(void)
         wp[i].z_m = EVA_REAL(0.0, EVA_DEPTH_M);
         wp[i].speed_m_s = EVA_REAL(0.0, EVA_SPEED_M_S);
     }
-    (void)hf_guid_set_track(&g_guid, wp, Frama_C_unsigned_int_interval(1U, HF_GUID_MAX_WP));
-    guid_tick();
+    return hf_guid_set_track(&g_guid, wp, Frama_C_unsigned_int_interval(1U, HF_GUID_MAX_WP)) ==
+           HF_OK;
+}
+
+void eva_hf_guid_step_track(void)
+{
+    if (guid_track_setup()) {
+        guid_tick();
+    }
+}
+
+void eva_hf_guid_step_track_ticks(void)
+{
+    if (guid_track_setup()) {
+        guid_ticks();
+    }
 }
 
 static void alloc_run(const hf_vessel_t *v)
