@@ -539,7 +539,10 @@ simulation"** run and our **"model test"** run:
   noise + multipath, gyro, ...), the EKF in the loop, the plant's thruster lag (time constants)
   and slew (shaft and azimuth rates), the model test's integral gains
   (`tanker_mtest.toml`: K_I 8.0, 8.0, 2.0 as printed, read in Table 2's kN/m, kN/m, kN m/rad,
-  T_I 71 s), several wave seeds: mean ± sample standard deviation across seeds.
+  T_I 71 s), a gusting wind (the NPD spectrum of ISO 19901-1 with a transverse gust of 0.8
+  its standard deviation; section "Wind gusts in the model-test runs"; the paper simulation
+  keeps the steady wind), several wave seeds (the gusts' seed follows the wave seed): mean ±
+  sample standard deviation across seeds.
 
 Statistics: docs/statistics.md (the truth's low-frequency BLS position, set-heading frame,
 minimal enclosing circle radius), 1 h warm-up then a 3 h window unless stated. The wave

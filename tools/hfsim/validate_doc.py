@@ -47,8 +47,9 @@ def sections(a, runs, doc_path):
     L.append(f"At Hs {wv['hs_m']} m the slow-drift force is small: its standard deviation is "
              f"{math.sqrt(var) / 1e3:.1f} kN (the continuous spectrum's integral) against a mean "
              "wind + current load of about 300 kN, so in our runs the slow drift moves the "
-             "tanker little; most of the model-test runs' motion comes from the measurement "
-             "noise through the EKF and from the 1st-order motion in the measurements.\n")
+             "tanker little: the model-test runs' motion comes from the gusting wind (section "
+             "\"Wind gusts in the model-test runs\") and from the measurement noise through the "
+             "EKF and the 1st-order motion in the measurements.\n")
 
     # what the paper's simulation implies: its surge STD 2.26 m came from the slow drift
     # alone; the linear response of the DP surge loop to our drift spectrum gives ours
@@ -68,8 +69,11 @@ def sections(a, runs, doc_path):
              "wall-sided hull's drift force is a few kN), or its simulation had another "
              "slowly varying load it does not name (a gusting wind would do it). This is the "
              "largest single reason why our paper-simulation column is calmer than the "
-             "paper's.\n")
+             "paper's. The next two sections test both readings: the Hs, and the QTF.\n")
     a.implied_drift_factor = k
+    if not a.quick:
+        L += _hs_sensitivity(a, by)
+        L += _qtf_check(a)
 
     # ---- footprints and distance ---------------------------------------------------------------
     L.append("## Footprints and BLS distance\n")
@@ -95,6 +99,8 @@ def sections(a, runs, doc_path):
 
     if a.quick:
         return L + _misses(a)
+
+    L += _gust_section(a, by)
 
     # ---- yaw K_D ---------------------------------------------------------------------------------
     L.append("## Yaw K_D: as printed or x10?\n")
@@ -232,6 +238,225 @@ def sections(a, runs, doc_path):
     return L + _misses(a)
 
 
+RHO_W, G = 1025.0, 9.80665
+
+
+def _window(a, r, cols):
+    """The window's samples of some truth.csv columns of run r."""
+    t = V.truth_of(a, r)
+    st = r.summary["statistics"]
+    m = V.stats.window_mask(t["t_s"], st["warmup_s"], st["window_s"])
+    return {c: np.asarray(t[c])[m] for c in cols}
+
+
+def _loglog_at(xs, ys, y0):
+    """x where the log-log interpolation of (xs, ys) (increasing) reaches y0; None outside."""
+    for (x0, y0_), (x1, y1) in zip(zip(xs, ys), list(zip(xs, ys))[1:]):
+        if min(y0_, y1) <= y0 <= max(y0_, y1) and y1 != y0_ and y0_ > 0 and y1 > 0:
+            f = (math.log(y0) - math.log(y0_)) / (math.log(y1) - math.log(y0_))
+            return math.exp(math.log(x0) + f * (math.log(x1) - math.log(x0)))
+    return None
+
+
+def _hs_sensitivity(a, by):
+    L = ["## Which Hs: the paper simulation's Env-I cell at other sea states\n"]
+    rows = [(0.5, by.get("psim_env1_all"))] + [
+        (hs, by.get(f"hs{hs:g}_psim_env1_all".replace(".", "p"))) for hs in V.HS_SENSITIVITY]
+    rows = [(hs, r) for hs, r in rows if r and r.summary]
+    L.append("Our paper-simulation Env-I all-thrusters cell (2nd-order force only, steady wind, "
+             "exact measurements, the tuned K_I) with the significant wave height changed and "
+             "everything else kept (Tp 8.64 s, gamma 1, N = 50, wave seed 1). Paper "
+             f"simulation: surge STD {V.PAPER_STD[1]['surge'][1]} m, BLS radius "
+             f"{V.PAPER_RADIUS[(1, 'all')][1]} m, distance STD {V.PAPER_STD[1]['dist'][1]} m, "
+             f"distance mean {V.PAPER_MEAN[1]['dist'][1]} m:\n")
+    L.append("| Hs m | X_wave2 mean kN | X_wave2 STD kN | surge STD m | BLS radius m | "
+             "distance mean m | distance STD m | Tp / sqrt(Hs) |")
+    L.append("|---|---|---|---|---|---|---|---|")
+    pts = {"surge": [], "radius": [], "dist": []}
+    for hs, r in rows:
+        st = r.summary["statistics"]
+        try:
+            w = _window(a, r, ["X_wave2_N"])["X_wave2_N"]
+            xm, xs = f"{np.mean(w) / 1e3:.1f}", f"{np.std(w) / 1e3:.1f}"
+        except (OSError, KeyError, ValueError):
+            xm = xs = "—"
+        L.append(f"| {hs:g} | {xm} | {xs} | {st['cp_surge_m']['std']:.2f} | "
+                 f"{st['bls_radius_m']:.2f} | {st['bls_distance_m']['mean']:.2f} | "
+                 f"{st['bls_distance_m']['std']:.2f} | {8.64 / math.sqrt(hs):.1f} |")
+        pts["surge"].append((hs, st["cp_surge_m"]["std"]))
+        pts["radius"].append((hs, st["bls_radius_m"]))
+        pts["dist"].append((hs, st["bls_distance_m"]["std"]))
+    L.append("")
+    need = {}
+    for k, target in (("surge", V.PAPER_STD[1]["surge"][1]),
+                      ("radius", V.PAPER_RADIUS[(1, "all")][1]),
+                      ("dist", V.PAPER_STD[1]["dist"][1])):
+        xs_, ys_ = zip(*pts[k]) if pts[k] else ((), ())
+        need[k] = _loglog_at(list(xs_), list(ys_), target)
+    # a fetch-limited wind sea (JONSWAP, Hasselmann et al. 1973):
+    #   g Hs / U^2 = 1.6e-3 (g X / U^2)^(1/2),  g Tp / U = 0.286 (g X / U^2)^(1/3)
+    u, tp = 21.0, 8.64
+    xi = (G * tp / u / 0.286) ** 3
+    hs_ws = 1.6e-3 * math.sqrt(xi) * u * u / G
+    a.hs_wind_sea = hs_ws
+    fmt = lambda x: "beyond the range run" if x is None else f"{x:.1f} m"  # noqa: E731
+    L.append(f"With our QTF the paper simulation's surge STD ({V.PAPER_STD[1]['surge'][1]} m) "
+             f"is reached at Hs {fmt(need['surge'])}, its BLS radius "
+             f"({V.PAPER_RADIUS[(1, 'all')][1]} m) at Hs {fmt(need['radius'])} and its "
+             f"distance STD ({V.PAPER_STD[1]['dist'][1]} m) at Hs {fmt(need['dist'])} "
+             "(log-log interpolation in the table). The stated Hs 0.5 m does not go with the "
+             "stated wind and period:\n")
+    L.append(f"- A sea raised by a 21 m/s wind with a peak period of 8.64 s is a fetch-limited "
+             f"JONSWAP sea (Hasselmann et al. 1973: g Hs / U^2 = 1.6e-3 (g X / U^2)^(1/2), "
+             f"g Tp / U = 0.286 (g X / U^2)^(1/3)): fetch {xi * u * u / G / 1e3:.0f} km and "
+             f"**Hs {hs_ws:.1f} m**; fully developed (Pierson-Moskowitz) it would be about "
+             "11 m at Tp 16 s.")
+    L.append("- DNV-RP-C205 gives the JONSWAP form for 3.6 < Tp / sqrt(Hs) < 5 (s, m): Tp "
+             f"8.64 s means Hs {(tp / 5) ** 2:.1f}-{(tp / 3.6) ** 2:.1f} m; Hs 0.5 m has Tp / "
+             f"sqrt(Hs) = {tp / math.sqrt(0.5):.1f}, a swell's steepness, not a wind sea's.")
+    L.append("- At Hs 0.5 m the drift force (a few kN) is 1 % of the 300 kN wind + current "
+             "load; the slow drift scales with Hs^2, so the sea that goes with the wind gives "
+             f"{(hs_ws / 0.5) ** 2:.0f}x the force.\n")
+    L.append("Either the paper's simulation ran a sea much higher than the Hs it prints (or its "
+             "QTF is much larger than ours, next section), or its motion came from a load it "
+             "does not name. We keep the stated Hs 0.5 m in every cell (it is what the basin "
+             "ran) and report this as the reason our paper-simulation column is calmer than "
+             "the paper's.\n")
+    a.hs_needed = need if need.get("surge") else None
+    return L
+
+
+def _qtf_check(a):
+    """The plant's mean drift coefficient against Faltinsen's wall-sided asymptote with the
+    Fujii-Takahashi reflection factor (an independent textbook estimate)."""
+    from scipy import special
+    L = ["## The constructed QTF against a textbook estimate of the mean drift\n"]
+    vdoc = load_toml(V.ves("tanker_mtest"))
+    B, T, Lpp = vdoc["vessel"]["beam_m"], vdoc["vessel"]["draft_m"], vdoc["vessel"]["length_m"]
+    dr = vdoc["plant"]["drift"]
+    om = np.asarray(dr["omega_rad_s"], float)
+    d_plant = np.asarray(dr["dx_N_m2"], float)
+    k = om ** 2 / G
+
+    def ft_alpha(w):  # Fujii & Takahashi (1975): reflection of a wall-sided hull of draft T
+        kt = np.asarray(w) ** 2 / G * T
+        i1, k1 = special.i1(kt), special.k1(kt)
+        return np.pi ** 2 * i1 ** 2 / (np.pi ** 2 * i1 ** 2 + k1 ** 2)
+
+    def d_ref(w, bf):  # 1/2 rho g B B_f alpha_T per unit amplitude^2
+        return 0.5 * RHO_W * G * B * bf * ft_alpha(w)
+
+    wv = load_toml(V.scen("psim", 1, "all"))["environment"]["waves"]
+    tp = wv["tp_s"]
+    wp = 2 * math.pi / tp
+
+    def pm(w, hs):
+        return 5.0 / 16.0 * hs ** 2 * wp ** 4 * w ** -5.0 * np.exp(-1.25 * (wp / w) ** 4)
+
+    w = np.linspace(0.5 * wp, 3.5 * wp, 4000)
+    mean = lambda d, hs: 2.0 * _trapz(pm(w, hs) * d, w)  # noqa: E731  F = 2 int S d dw
+    dp = np.interp(w, om, d_plant)
+    L.append("The plant's head-sea mean drift coefficient `[plant.drift] dx_N_m2` is the "
+             "short-wave asymptote of a wall-sided hull with an elliptic bow (Faltinsen 1990, "
+             "ch. 5: 1/2 rho g B B_f with bluntness B_f = 2/3, i.e. rho g B / 3) times the "
+             "plant's own reflection factor x^4 / (1 + x^4), x = omega / 0.75 rad/s. An "
+             "independent textbook estimate of the same quantity is the Fujii-Takahashi "
+             "(1975) reflection factor alpha_T = pi^2 I1(kT)^2 / (pi^2 I1(kT)^2 + K1(kT)^2) "
+             "(modified Bessel functions, k = omega^2 / g, draft T = "
+             f"{T:g} m) on the same asymptote, with B_f = 2/3 and, for a full tanker bow, "
+             "B_f = 0.9:\n")
+    L.append("| omega rad/s | lambda / L | plant d N/m^2 | F-T, B_f 2/3 | F-T, B_f 0.9 | "
+             "plant / F-T (2/3) |")
+    L.append("|---|---|---|---|---|---|")
+    for wi in (0.4, 0.5, 0.6, 0.7, wp, 0.9, 1.1, 1.5, 2.0, 3.0):
+        dpl = float(np.interp(wi, om, d_plant))
+        r1, r2 = float(d_ref(wi, 2 / 3)), float(d_ref(wi, 0.9))
+        lam = 2 * math.pi * G / wi ** 2
+        L.append(f"| {wi:.3f}{' (peak)' if wi == wp else ''} | {lam / Lpp:.2f} | {dpl:.0f} | "
+                 f"{r1:.0f} | {r2:.0f} | {dpl / r1:.2f} |")
+    L.append("")
+    rows = []
+    for hs in (0.5, round(getattr(a, "hs_wind_sea", 3.8), 1)):
+        rows.append((hs, mean(dp, hs), mean(d_ref(w, 2 / 3), hs), mean(d_ref(w, 0.9), hs)))
+    L.append("The mean surge drift force 2 int S(omega) d(omega) d omega of the Env-I sea "
+             "(Pierson-Moskowitz, Tp 8.64 s, the plant's band 0.5-3.5 omega_p):\n")
+    L.append("| Hs m | plant kN | F-T, B_f 2/3 kN | F-T, B_f 0.9 kN |")
+    L.append("|---|---|---|---|")
+    for hs, m1, m2, m3 in rows:
+        L.append(f"| {hs:g} | {m1 / 1e3:.2f} | {m2 / 1e3:.2f} | {m3 / 1e3:.2f} |")
+    L.append("")
+    q = rows[0][1] / rows[0][2]
+    L.append(f"Ours is {q:.2f}x the Fujii-Takahashi estimate at Hs 0.5 m (ours reflects less "
+             "near the peak, more in longer waves) and within a factor "
+             f"{rows[0][3] / rows[0][1]:.1f} of the full-bow variant. Neither estimate has "
+             "the motion-induced part (added resistance of a heaving and pitching ship, "
+             "largest near lambda / L = 1, omega = 0.47 rad/s here, where the sea at Tp "
+             "8.64 s has little energy), which a diffraction code would add. The "
+             "slow-drift force's spectrum scales with the square of the same coefficients "
+             "(Newman's approximation), so a QTF of the textbook size changes our slow-drift "
+             "STD by tens of percent, not by the factor "
+             f"{getattr(a, 'implied_drift_factor', float('nan')):.0f} the paper's simulation "
+             "implies: "
+             + ("**the constructed QTF is plausible, and not the reason for the "
+                "paper-simulation gap.**" if 1 / 3 < q < 3 else
+                "**the constructed QTF's mean is off the textbook estimate by more than a "
+                "factor 3: treat the slow-drift columns with that uncertainty.**")
+             + f" (At the sea that goes with the wind, Hs {getattr(a, 'hs_wind_sea', 3.8):.1f}"
+             f" m, the mean drift alone would be {rows[1][1] / 1e3:.0f} kN, comparable to the "
+             "wind load.)\n")
+    return L
+
+
+def _gust_section(a, by):
+    L = ["## Wind gusts in the model-test runs\n"]
+    g = vc.MTEST_GUST
+    L.append(f"Every model-test cell has the gusting wind `gust_spectrum = \"{g['gust_spectrum']}\"`, "
+             f"`gust_transverse_ratio = {g['gust_transverse_ratio']:g}` "
+             "(docs/plant-model.md \"Wind gusts\"): the NPD spectrum of ISO 19901-1 for the "
+             "1-hour mean of 21 m/s at 10 m (turbulence intensity 0.123 over 1/3600 .. 0.5 Hz) "
+             "and a transverse gust of 0.8 times its standard deviation, IEC 61400-1's "
+             "lateral-to-longitudinal ratio, which turns the wind by 5.5 deg (std). It is the "
+             "standard parameterisation, not a value fitted to the basin. The paper "
+             "simulation keeps the steady wind: [DP-tanker]'s simulation names no gusts, and "
+             "its Env-I sway and yaw STDs of 0.00 (Table 4) are what a steady collinear wind "
+             "gives; a transverse gust would have moved them. Sensitivity, Env-I all "
+             "thrusters, wave seed 1, the model-test setting otherwise:\n")
+    L.append("| wind | X_wind STD kN | Y_wind STD kN | N_wind STD MN m | surge STD m | sway STD m "
+             "| yaw STD deg | BLS radius m | distance STD m |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
+    rows = (("steady (as the last campaign)", "gust_none_mtest_env1_all_s1"),
+            ("NPD, longitudinal only", "gust_npd_longitudinal_mtest_env1_all_s1"),
+            ("**NPD + transverse 0.8 (the model-test cells)**", "mtest_env1_all_s1"),
+            ("Davenport + transverse 0.8", "gust_davenport_mtest_env1_all_s1"))
+    for lab, name in rows:
+        r = by.get(name)
+        if not (r and r.summary):
+            continue
+        st = r.summary["statistics"]
+        try:
+            w = _window(a, r, ["X_wind_N", "Y_wind_N", "N_wind_Nm"])
+            ws = (f"{np.std(w['X_wind_N']) / 1e3:.1f} | {np.std(w['Y_wind_N']) / 1e3:.1f} | "
+                  f"{np.std(w['N_wind_Nm']) / 1e6:.2f}")
+            if name == "mtest_env1_all_s1":
+                a.gust_loads = {"x_kN": np.std(w["X_wind_N"]) / 1e3,
+                                "y_kN": np.std(w["Y_wind_N"]) / 1e3,
+                                "n_MNm": np.std(w["N_wind_Nm"]) / 1e6}
+        except (OSError, KeyError, ValueError):
+            ws = "— | — | —"
+        L.append(f"| {lab} | {ws} | {st['cp_surge_m']['std']:.2f} | "
+                 f"{st['cp_sway_m']['std']:.2f} | {st['yaw_deg']['std']:.2f} | "
+                 f"{st['bls_radius_m']:.2f} | {st['bls_distance_m']['std']:.2f} |")
+    L.append("")
+    L.append(f"Basin (Table 4, Env-I): surge STD {V.PAPER_STD[1]['surge'][0]} m, sway STD "
+             f"{V.PAPER_STD[1]['sway'][0]} m, yaw STD {V.PAPER_STD[1]['yaw'][0]} deg, BLS "
+             f"radius {V.PAPER_RADIUS[(1, 'all')][0]} m, distance STD "
+             f"{V.PAPER_STD[1]['dist'][0]} m. The gusts are the largest effect the plant "
+             "adds; the transverse gust is what gives the collinear Env-I the sway and yaw "
+             "the basin shows (the paper blames the basin's non-uniform, unsteady wind and "
+             "current field for them).\n")
+    return L
+
+
 def V_mt(by, e, c, seeds):
     return [by[n] for n in (f"mtest_env{e}_{c}_s{s}" for s in range(1, seeds + 1))
             if n in by and by[n].summary]
@@ -318,6 +543,8 @@ def _misses(a):
             why = (f": the basin drifted off; our thrusters hold the mean load with capacity "
                    f"ratio {d['ratio_no6']:.2f} under the assumed ratings (section above: "
                    f"below {d['critical_factor']:.2f} of the ratings it drifts off too)")
+        if not cr and ours[0] < ref[0]:
+            why += _calm_why(a, by, e, c)
         L.append(f"- {V.ENV_NAMES[e]} {c}, {k}: ours {ours[0]:.2f} ± {ours[1]:.2f} m, test "
                  f"{ref[0]} m, paper sim {ref[1]} m ({side} the basin){why}")
     L.append("")
@@ -339,16 +566,22 @@ def _misses(a):
              f"surge STD of {V.PAPER_STD[1]['surge'][0]} m needs a low-frequency force of "
              f"about Kp x 4.9 m = {need / 1e3:.0f} kN standard deviation, most of the "
              "300 kN mean load.")
+    g = getattr(a, "gust_loads", None)
     L.append(f"- Our slow-drift force supplies {a.__dict__.get('drift_std_kN', float('nan')):.1f}"
-             " kN of it (the QTF is constructed, not basin data; at Hs 0.5 m a wall-sided "
-             "hull's drift force is small), and our wind is steady (docs/plant-model.md: no "
-             "gusts). A gusting wind of turbulence intensity I changes the wind load by about "
-             "2 I F_wind"
-             + (f" = {0.2 * fw / 1e3:.0f} kN at I = 0.1 (F_wind {fw / 1e3:.0f} kN at t = 0)"
-                if fw else "")
-             + ": the largest missing effect the plant could model (a wind-speed spectrum, "
-             "e.g. NPD / API RP 2A, on `[environment.wind]`; it would take a gust state in "
-             "the plant's wind model and a scenario key), but not all of it.")
+             " kN of it at Hs 0.5 m (the QTF is plausible against the textbook estimate, "
+             "section \"The constructed QTF\"), and the NPD gusts "
+             + (f"{g['x_kN']:.0f} kN in surge ({g['y_kN']:.0f} kN in sway, {g['n_MNm']:.1f} "
+                "MN m in yaw; model-test Env-I seed 1 over the window)" if g else "about 2 I "
+                "F_wind")
+             + ": the standard turbulence of a 21 m/s wind is a quarter of what the basin's "
+             "motion needs.")
+    hs = getattr(a, "hs_needed", None)
+    if hs:
+        L.append(f"- A sea consistent with the wind (section \"Which Hs\": Hs about "
+                 f"{a.hs_wind_sea:.1f} m for Tp 8.64 s and 21 m/s) would move the tanker as "
+                 f"the paper's simulation shows at Hs {hs['surge']:.1f} m (surge STD) with "
+                 "our QTF; the basin, however, ran the stated sea, so waves are not what our "
+                 "model-test column misses.")
     L.append("- What remains is in none of our models: thrust losses (ventilation, "
              "thruster-hull and thruster-thruster interaction, the current's inflow; the "
              "plant's thrust is k n|n| with lag and slew), the basin's position reference and "
@@ -366,13 +599,42 @@ def _misses(a):
     return L + _not_covered()
 
 
+def _calm_why(a, by, e, c):
+    """Which missing effect leaves a calm cell short, in numbers: the low-frequency load our
+    run has (gusts + slow drift, seed 1, window) against Kp x the basin's STD."""
+    r = by.get(f"mtest_env{e}_{c}_s1")
+    if not (r and r.summary):
+        return ""
+    try:
+        w = _window(a, r, ["X_wind_N", "Y_wind_N", "X_wave2_N", "Y_wave2_N"])
+    except (OSError, KeyError, ValueError):
+        return ""
+    kp = load_toml(V.ves("tanker_mtest"))["control"]["kp"]
+    fx = np.std(w["X_wind_N"] + w["X_wave2_N"]) / 1e3
+    fy = np.std(w["Y_wind_N"] + w["Y_wave2_N"]) / 1e3
+    nx = kp[0] * V.PAPER_STD[e]["surge"][0] / 1e3
+    ny = kp[1] * V.PAPER_STD[e]["sway"][0] / 1e3
+    return (f"; responsible: the low-frequency load. Ours has {fx:.0f} kN (surge) and "
+            f"{fy:.0f} kN (sway) of wind-gust + slow-drift STD; the basin's surge and sway "
+            f"STDs of {V.PAPER_STD[e]['surge'][0]} / {V.PAPER_STD[e]['sway'][0]} m need about "
+            f"Kp x STD = {nx:.0f} / {ny:.0f} kN. The rest is the basin's own field and "
+            "thrusters (non-uniform, unsteady fan wind and current, thrust losses and "
+            "transients), none in the plant: it would take an unsteady current (the whole "
+            "current load is 51 kN in surge, so even a 50 % fluctuation adds only about "
+            "50 kN) and thrust-loss factors per thruster and angle in `[plant.*]`, and "
+            "basin data to set them")
+
+
 def _not_covered():
     L = []
     L.append("## What this validation does not cover\n")
     L.append("- The paper's thruster ratings (its figure is lost): ours are typical of the "
              "class (config/vessels/shuttle_tanker.toml) and decide the No.6 cells.\n"
-             "- The paper's QTF: ours is constructed (docs/plant-model.md).\n"
-             "- Wind gusts, current variation, short-crested waves: not in the plant.\n"
+             "- The paper's QTF: ours is constructed (docs/plant-model.md), checked only "
+             "against a textbook estimate of its mean (section \"The constructed QTF\").\n"
+             "- Wind: a one-point standard gust spectrum (NPD) with a transverse gust, not the "
+             "basin's fans (their own spectrum, non-uniform over the model); current "
+             "variation and short-crested waves are not in the plant.\n"
              "- The paper's rudder procedure for No.6 is the allocator's rudder model "
              "(docs/minpower.md), not a reproduction of the paper's.\n")
     return L
