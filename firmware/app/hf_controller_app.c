@@ -677,8 +677,9 @@ static void thruster_faults(hf_ctlapp_t *a)
 /// A stuck azimuth (its only fault STUCK_ANGLE) stays in use at the angle its drive reports:
 /// the core allocates its thrust along that angle only (hf_controller_set_fixed_angle), updated
 /// when the reported angle moves by more than HF_CTLAPP_FIXED_ANGLE_MOVE_RAD. Returns the
-/// thrusters so used (ready although faulty). A further fault, a non-finite angle or a core
-/// that refuses (a Walsh layout, a rudder) leaves the thruster out.
+/// thrusters so used (ready although faulty). A further fault, a reported angle the drive
+/// cannot be at (non-finite, outside its range) or a core that refuses (a Walsh layout, a
+/// rudder) leaves the thruster out.
 static hf_mask_t fixed_angles(hf_ctlapp_t *a)
 {
     if (!a->tf.configured || !a->core_ok) {
@@ -687,15 +688,34 @@ static hf_mask_t fixed_angles(hf_ctlapp_t *a)
     const hf_mask_t want = a->tf.stuck_only;
     for (uint32_t i = 0; i < a->vessel.n_thrusters && i < HF_MAX_THRUSTERS; ++i) {
         const hf_mask_t bit = (hf_mask_t)1U << i;
+        const hf_thruster_cfg_t *t = &a->vessel.thr[i];
         const bool is_fixed = (a->fixed_mask & bit) != 0U;
-        const hf_real_t ang = a->fb.angle_raw_rad[i];
-        if ((want & bit) == 0U || a->vessel.thr[i].type != HF_THR_AZIMUTH || !hf_isfinite(ang)) {
-            if (is_fixed && ((want & bit) == 0U || a->vessel.thr[i].type != HF_THR_AZIMUTH)) {
+        if ((want & bit) == 0U || t->type != HF_THR_AZIMUTH) {
+            if (is_fixed) {
                 (void)hf_controller_release_angle(&a->ctl, i);
                 a->fixed_mask &= ~bit;
             }
-            continue; /* a non-finite report keeps the angle in use */
+            continue;
         }
+        /* The reported angle, if it is one the drive can be at: within its range (a full-rotation
+         * azimuth's wrapped to [-pi, pi)). Anything else (non-finite, beyond the range) is not
+         * a stuck angle to use: the thruster stays out. */
+        hf_real_t ang = a->fb.angle_raw_rad[i];
+        bool plausible = hf_isfinite(ang) && hf_fabs(ang) <= HF_R(4.0) * HF_PI;
+        if (plausible && t->angle_max_rad - t->angle_min_rad >= HF_TWO_PI - HF_R(1e-6)) {
+            ang = hf_wrap_pi(ang);
+        }
+        const hf_real_t tol = HF_R(1e-6);
+        plausible = plausible && ang >= t->angle_min_rad - tol && ang <= t->angle_max_rad + tol;
+        if (!plausible) {
+            if (is_fixed) {
+                (void)hf_controller_release_angle(&a->ctl, i);
+                a->fixed_mask &= ~bit;
+            }
+            a->count.fixed_angle_refused++;
+            continue;
+        }
+        ang = hf_clamp(ang, t->angle_min_rad, t->angle_max_rad);
         if (is_fixed &&
             hf_fabs(hf_wrap_pi(ang - a->fixed_angle[i])) <= HF_CTLAPP_FIXED_ANGLE_MOVE_RAD) {
             continue;
@@ -704,6 +724,9 @@ static hf_mask_t fixed_angles(hf_ctlapp_t *a)
             a->fixed_mask |= bit;
             a->fixed_angle[i] = ang;
             a->count.fixed_angle_sets++;
+        } else if (is_fixed) {
+            (void)hf_controller_release_angle(&a->ctl, i);
+            a->fixed_mask &= ~bit;
         }
     }
     return a->fixed_mask & want;

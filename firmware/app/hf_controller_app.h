@@ -108,6 +108,7 @@ typedef struct {
     uint32_t catchup_ticks;    ///< lockstep: predict-only core ticks for unpublished measurements
     uint32_t fixed_angle_sets; ///< stuck azimuths given (or moved to) a fixed angle in the core
     uint32_t heading_still;    ///< compass freezes found by the still rule (no turn needed)
+    uint32_t fixed_angle_refused; ///< stuck azimuths left out: reported angle outside its range
 } hf_ctlapp_counters_t;
 
 /// Timing of the tick, from the loop (hf_rt), for HF_STATUS.

@@ -24,6 +24,10 @@ if(HF_REAL_DOUBLE)
   hf_controller_unit_test(test_lcm_bridge ${here}/test_lcm_bridge.c)
   hf_controller_unit_test(test_controller_app ${here}/test_controller_app.c
                           ${PROJECT_SOURCE_DIR}/firmware/app/hf_controller_app.c)
+  # docs/security.md: the default URL (ttl=0), the channel allow-list (memq://), arbitrary
+  # values on every channel never exceeding a rating
+  hf_controller_unit_test(test_security ${here}/test_security.c
+                          ${PROJECT_SOURCE_DIR}/firmware/app/hf_controller_app.c)
 endif()
 add_executable(test_rt ${here}/test_rt.c)
 target_include_directories(test_rt PRIVATE ${CMOCKA_INCLUDE_DIR})
