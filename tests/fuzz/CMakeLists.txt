@@ -76,3 +76,15 @@ function(hf_fuzz_add_lcm)
   add_custom_target(hf_fuzz DEPENDS ${t} fuzz_seedgen)
 endfunction()
 cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL hf_fuzz_add_lcm)
+
+# Throughput (docs/fuzzing.md, "Throughput"). libFuzzer's compare tracing (trace-cmp) on the
+# numerical core - the EKF, the allocation's Newton iterations, the matrix loops - cost 60 % of
+# the time of the controller harnesses and guides nothing there (loop bounds and float tests);
+# the core keeps edge coverage. The CRC's bit loop (8 compares per bit of every frame) is left
+# out of coverage altogether: it has no input-dependent control flow worth steering to.
+foreach(t hf_core_f64 hf_core_f32)
+  if(TARGET ${t})
+    target_compile_options(${t} PRIVATE -fno-sanitize-coverage=trace-cmp)
+  endif()
+endforeach()
+target_compile_options(hf_can PRIVATE -fsanitize-coverage-ignorelist=${here}/coverage_ignore.txt)

@@ -70,13 +70,22 @@ static void in_range(const char *what, float v, float lo, float hi)
     }
 }
 
-/// One receive counter per frame kind and thruster.
+/// One receive counter per frame kind and thruster. A counter is set up from g_fresh (what
+/// hf_can_seq_init made of this input's configuration) when an input first uses it: an input
+/// touches a few of the 80, and initialising all of them took a seventh of the run time.
 static hf_can_seq_t g_seq[5][16];
 static seq_model_t g_model[5][16];
+static hf_can_seq_t g_fresh;
+static uint32_t g_used[5]; /* bit i: g_seq[k][i] set up in this input */
 
 static void seq(hf_can_kind_t k, uint8_t thr, uint8_t counter)
 {
     hf_can_seq_t *s = &g_seq[k][thr];
+    if (((g_used[k] >> thr) & 1U) == 0U) {
+        g_used[k] |= 1U << thr;
+        *s = g_fresh;
+        memset(&g_model[k][thr], 0, sizeof(g_model[k][thr]));
+    }
     const uint32_t before = s->n_ok + s->n_rejected;
     const hf_can_status_t want = model_check(&g_model[k][thr], &s->cfg, counter);
     const hf_can_status_t got = hf_can_seq_check(s, counter);
@@ -202,17 +211,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     cfg.max_lost = (uint8_t)(fz_u8(&f) % 16U); /* 15: refused by init, the default is used */
     cfg.max_repeat = (uint8_t)(fz_u8(&f) % 4U);
     const hf_can_seq_config_t dflt = {2, 0};
-    for (int k = 0; k < 5; ++k) {
-        for (int i = 0; i < 16; ++i) {
-            if (hf_can_seq_init(&g_seq[k][i], &cfg) != HF_CAN_OK) {
-                if (cfg.max_lost <= 14U) {
-                    FAIL("hf_can_seq_init refused max_lost %u", cfg.max_lost);
-                }
-                (void)hf_can_seq_init(&g_seq[k][i], &dflt);
-            }
-            memset(&g_model[k][i], 0, sizeof(g_model[k][i]));
+    memset(&g_fresh, 0xA5, sizeof(g_fresh)); /* init must set every field */
+    if (hf_can_seq_init(&g_fresh, &cfg) != HF_CAN_OK) {
+        if (cfg.max_lost <= 14U) {
+            FAIL("hf_can_seq_init refused max_lost %u", cfg.max_lost);
         }
+        (void)hf_can_seq_init(&g_fresh, &dflt);
     }
+    if (g_fresh.synced || g_fresh.repeats != 0U || g_fresh.n_ok != 0U || g_fresh.n_lost != 0U ||
+        g_fresh.n_repeat != 0U || g_fresh.n_rejected != 0U) {
+        FAIL("hf_can_seq_init left a field set");
+    }
+    memset(g_used, 0, sizeof(g_used));
     while (!fz_empty(&f)) {
         const uint8_t hdr = fz_u8(&f);
         hf_can_frame_t fr;
@@ -236,8 +246,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if ((hdr & 0xE0U) == 0xE0U) { /* a timeout: forget every sequence */
             for (int k = 0; k < 5; ++k) {
                 for (int i = 0; i < 16; ++i) {
-                    hf_can_seq_reset(&g_seq[k][i]);
-                    g_model[k][i].synced = false;
+                    if (((g_used[k] >> i) & 1U) != 0U) {
+                        hf_can_seq_reset(&g_seq[k][i]);
+                        g_model[k][i].synced = false;
+                    }
                 }
             }
         }

@@ -3,7 +3,7 @@
 /// its thrust within the thruster's rating, its shaft speed within the speed of that rating,
 /// with the sign of the thrust, and its angle within the thruster's range (0 for the thrusters
 /// that do not turn). A violation prints what and where, then aborts (libFuzzer reports it as a
-/// crash and saves the input).
+/// crash and saves the input). Also the shipped-vessel load of the harnesses' LLVMFuzzerInitialize.
 #ifndef HF_FUZZ_CHECK_H
 #define HF_FUZZ_CHECK_H
 
@@ -12,6 +12,7 @@
 #include <stdlib.h>
 
 #include "hf_vessel.h"
+#include "hf_vessel_load.h"
 
 /// Relative tolerance of the rating checks: the core's rounding (float build: a few ulp of
 /// float; double: far below).
@@ -61,6 +62,22 @@ static inline void fz_check_cmd(const char *where, unsigned i, const hf_thruster
     } else if (fabs(angle_rad) > atol) {
         FZ_FAIL("%s: thruster %u: angle %g rad on a thruster that does not turn", where, i,
                 angle_rad);
+    }
+}
+
+/// Load the shipped tanker (vessel[0]) and ROV (vessel[1]) from config/vessels, for a
+/// harness's LLVMFuzzerInitialize: once per process, never per input. Aborts with the loader's
+/// message if one does not load (the harness cannot run without them).
+static inline void fz_load_shipped_vessels(const char *harness, hf_vessel_t vessel[2])
+{
+    static const char *const files[2] = {HF_SOURCE_DIR "/config/vessels/shuttle_tanker.toml",
+                                         HF_SOURCE_DIR "/config/vessels/rov_ukwial.toml"};
+    for (int k = 0; k < 2; ++k) {
+        char err[512];
+        if (hf_vessel_load(files[k], &vessel[k], err, sizeof(err)) != HF_PORT_OK) {
+            fprintf(stderr, "%s: %s\n", harness, err);
+            abort();
+        }
     }
 }
 

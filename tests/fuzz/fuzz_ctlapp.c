@@ -24,7 +24,6 @@
 #include "fuzz_check.h"
 #include "fuzz_input.h"
 #include "hf_controller_app.h"
-#include "hf_vessel_load.h"
 
 int LLVMFuzzerInitialize(int *argc, char ***argv);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
@@ -39,15 +38,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
 {
     (void)argc;
     (void)argv;
-    static const char *const files[2] = {HF_SOURCE_DIR "/config/vessels/shuttle_tanker.toml",
-                                         HF_SOURCE_DIR "/config/vessels/rov_ukwial.toml"};
-    for (int k = 0; k < 2; ++k) {
-        char err[512];
-        if (hf_vessel_load(files[k], &g_vessel[k], err, sizeof(err)) != HF_PORT_OK) {
-            fprintf(stderr, "fuzz_ctlapp: %s\n", err);
-            abort();
-        }
-    }
+    fz_load_shipped_vessels("fuzz_ctlapp", g_vessel);
     return 0;
 }
 
