@@ -20,8 +20,8 @@
 ///     hf_alloc_input_t in = {{X, Y, N}, ready_mask, NULL};
 ///     hf_alloc_step(&a, &in, &out);           every tick; never fails
 ///
-/// No heap, no globals: everything lives in the caller's hf_alloc_t (15.4 kB in double,
-/// 8.2 kB in float: the two methods share a union).
+/// No heap, no globals: everything lives in the caller's hf_alloc_t (16.8 kB in double,
+/// 9.0 kB in float: the two methods share a union).
 #ifndef HF_ALLOC_H
 #define HF_ALLOC_H
 

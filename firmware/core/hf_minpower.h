@@ -172,8 +172,8 @@ typedef struct {
 } hf_mp_dual_t;
 
 /// Allocator state. Caller-owned; initialise with hf_minpower_init. Everything below the
-/// public functions is internal (in the header for static sizing only). 10,264 bytes (double),
-/// 5,240 (float).
+/// public functions is internal (in the header for static sizing only). 11,568 bytes (double),
+/// 5,960 (float).
 typedef struct {
     hf_minpower_config_t cfg;
     hf_cfgmat_t T; ///< SI configuration matrix (hf_geometry.h)
