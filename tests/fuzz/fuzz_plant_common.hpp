@@ -1,7 +1,9 @@
 /// @file fuzz_plant_common.hpp
 /// Shared part of the plant-reader harnesses (header-only): a private scratch folder in RAM with
 /// the shipped vessel files (so a scenario's `vessel = "../vessels/shuttle_tanker.toml"`
-/// resolves, as it does from config/scenarios), the input written to a file there (the plant's
+/// resolves, as it does from config/scenarios; copied without their comment lines and blank
+/// lines, the same TOML data at half the size, because every scenario input parses its vessel
+/// again), the input written to a file there (the plant's
 /// readers take paths), and the exception check: the readers may throw hfplant::Error only, with
 /// a message that starts with the file's path; any other exception is a defect.
 #pragma once
@@ -42,8 +44,16 @@ inline void setup()
     for (const char *v : {"shuttle_tanker.toml", "rov_ukwial.toml"}) {
         std::ifstream in(std::string(HF_SOURCE_DIR) + "/config/vessels/" + v, std::ios::binary);
         std::ofstream out(tmpl + "/vessels/" + v, std::ios::binary);
-        out << in.rdbuf();
-        if (!in || !out) {
+        std::string line;
+        std::size_t kept = 0;
+        while (std::getline(in, line)) {
+            const std::size_t a = line.find_first_not_of(" \t\r");
+            if (a != std::string::npos && line[a] != '#') {
+                out << line << '\n';
+                ++kept;
+            }
+        }
+        if (!in.eof() || !out || kept == 0U) {
             std::fprintf(stderr, "fuzz: cannot copy %s\n", v);
             std::abort();
         }
