@@ -3,8 +3,11 @@
 #include "hf_controller_app.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "hf_math.h"
 
@@ -314,6 +317,8 @@ void hf_ctlapp_rx(void *app, hf_bridge_rx_t chan, const void *data, size_t len)
             }
             a->mode = HF_BRIDGE_MODE_IDLE;
             a->pending = PENDING_NONE;
+            a->restored = false;
+            a->mission_gen++;
             return;
         }
         if (s.mode == HF_BRIDGE_MODE_TRACK) {
@@ -463,6 +468,15 @@ static void apply_set_point(hf_ctlapp_t *a, const present_t *p)
         a->target[j] = t[j];
     }
     a->have_target = true;
+    a->target_depth_m = nan_r();
+    if (a->vessel.depth.enabled) {
+        const hf_real_t z = hf_isfinite(s->depth_m) ? s->depth_m : p->depth_m;
+        a->target_depth_m = hf_isfinite(z) ? z : nan_r();
+    }
+    for (unsigned j = 0; j < HF_DOF; ++j) {
+        a->target_speed[j] = s->max_speed[j];
+    }
+    a->mission_gen++;
 }
 
 static void apply_track(hf_ctlapp_t *a, const present_t *p)
@@ -506,6 +520,8 @@ static void apply_track(hf_ctlapp_t *a, const present_t *p)
         return;
     }
     a->have_target = false;
+    a->track_in_force = *t;
+    a->mission_gen++;
 }
 
 /// Apply the pending request once the present position is known.
@@ -520,6 +536,7 @@ static void resolve_pending(hf_ctlapp_t *a, const hf_controller_input_t *in)
     }
     const int what = a->pending;
     a->pending = PENDING_NONE;
+    a->restored = false; /* a restored mission is applied (or refused) now */
     if (what == PENDING_SET_POINT) {
         apply_set_point(a, &p);
     } else {
@@ -789,6 +806,7 @@ static void loss_after_step(hf_ctlapp_t *a)
         if (a->mode == HF_BRIDGE_MODE_TRACK) {
             a->mode = HF_BRIDGE_MODE_DP; /* the track cannot be followed blind */
             a->have_target = false;
+            a->mission_gen++;
         }
     }
 }
@@ -973,4 +991,335 @@ void hf_ctlapp_stop_cmd(const hf_ctlapp_t *a, int64_t now_us, holdfast_thruster_
 {
     hf_bridge_fill_zero_cmd(a->vessel.n_thrusters, a->angle_cmd, HF_BRIDGE_MODE_IDLE, -1,
                             a->have_meas ? a->meas.sim_time_us : -1, now_us, cmd);
+}
+
+/* ---- the mission kept across a restart (docs/safety.md section 6) ------------------------- */
+
+enum {
+    STATE_MAGIC = 0x534D4648U, /* "HFMS" */
+    STATE_VERSION = 1U
+};
+
+static uint32_t crc32_of(const uint8_t *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFU;
+    for (size_t i = 0; i < n; ++i) {
+        c ^= p[i];
+        for (int k = 0; k < 8; ++k) {
+            c = (c >> 1) ^ (0xEDB88320U & (0U - (c & 1U)));
+        }
+    }
+    return ~c;
+}
+
+/// The vessel the record belongs to: FNV-1a over its name, thruster count and length.
+static uint32_t vessel_print(const hf_vessel_t *v)
+{
+    uint32_t h = 2166136261U;
+    for (size_t i = 0; i < sizeof v->name && v->name[i] != '\0'; ++i) {
+        h = (h ^ (uint8_t)v->name[i]) * 16777619U;
+    }
+    const double len = (double)v->length_m;
+    uint8_t b[8];
+    memcpy(b, &len, sizeof b);
+    for (size_t i = 0; i < sizeof b; ++i) {
+        h = (h ^ b[i]) * 16777619U;
+    }
+    return (h ^ v->n_thrusters) * 16777619U;
+}
+
+typedef struct {
+    uint8_t *p;
+    size_t n, cap;
+} wbuf_t;
+
+static void put(wbuf_t *w, const void *v, size_t n)
+{
+    if (w->n + n <= w->cap) {
+        memcpy(w->p + w->n, v, n);
+    }
+    w->n += n;
+}
+
+static void put_u32(wbuf_t *w, uint32_t v)
+{
+    put(w, &v, sizeof v);
+}
+
+static void put_f64(wbuf_t *w, hf_real_t v)
+{
+    const double d = (double)v;
+    put(w, &d, sizeof d);
+}
+
+typedef struct {
+    const uint8_t *p;
+    size_t n, at;
+} rbuf_t;
+
+static bool get(rbuf_t *r, void *v, size_t n)
+{
+    if (r->at + n > r->n) {
+        return false;
+    }
+    memcpy(v, r->p + r->at, n);
+    r->at += n;
+    return true;
+}
+
+static uint32_t get_u32(rbuf_t *r, bool *ok)
+{
+    uint32_t v = 0;
+    *ok = get(r, &v, sizeof v) && *ok;
+    return v;
+}
+
+static hf_real_t get_f64(rbuf_t *r, bool *ok)
+{
+    double d = 0.0;
+    *ok = get(r, &d, sizeof d) && *ok;
+    return (hf_real_t)d;
+}
+
+size_t hf_ctlapp_state_encode(const hf_ctlapp_t *a, int64_t now_us, uint8_t *buf, size_t cap)
+{
+    if (a == NULL || buf == NULL) {
+        return 0;
+    }
+    if (a->restored) {
+        /* a restored mission not applied yet: keep it as it was (its age runs on) */
+        if (a->restored_len > cap) {
+            return 0;
+        }
+        memcpy(buf, a->restored_buf, a->restored_len);
+        return a->restored_len;
+    }
+    wbuf_t w = {buf, 0, cap};
+    put_u32(&w, STATE_MAGIC);
+    put_u32(&w, STATE_VERSION);
+    put_u32(&w, vessel_print(&a->vessel));
+    put(&w, &now_us, sizeof now_us);
+    put_u32(&w, a->mission_gen);
+    int32_t mode = (int32_t)a->mode;
+    put(&w, &mode, sizeof mode);
+    /* DP: the target in force (NaN: hold where it is) */
+    const bool tgt = a->mode == HF_BRIDGE_MODE_DP && a->have_target;
+    for (unsigned j = 0; j < HF_DOF; ++j) {
+        put_f64(&w, tgt ? a->target[j] : nan_r());
+    }
+    put_f64(&w, tgt ? a->target_depth_m : nan_r());
+    for (unsigned j = 0; j < HF_DOF; ++j) {
+        put_f64(&w, tgt ? a->target_speed[j] : nan_r());
+    }
+    /* TRACK: the list in force, from the waypoint being approached */
+    hf_bridge_track_t t = a->track_in_force;
+    if (a->mode == HF_BRIDGE_MODE_TRACK && a->out_valid && a->out.st.ready) {
+        const uint32_t leg = a->out.st.ref.leg;
+        if (t.start + leg < t.n) {
+            t.start += leg;
+        }
+    }
+    const bool trk = a->mode == HF_BRIDGE_MODE_TRACK;
+    put_u32(&w, trk ? t.n : 0U);
+    put_u32(&w, trk ? t.start : 0U);
+    put_f64(&w, trk ? t.accept_radius_m : nan_r());
+    for (uint32_t i = 0; i < HF_GUID_MAX_WP; ++i) {
+        const bool used = trk && i < t.n;
+        put_f64(&w, used ? t.north_m[i] : HF_R(0.0));
+        put_f64(&w, used ? t.east_m[i] : HF_R(0.0));
+        put_f64(&w, used ? t.heading_rad[i] : nan_r());
+        put_f64(&w, used ? t.depth_m[i] : nan_r());
+        put_f64(&w, used ? t.speed_m_s[i] : nan_r());
+    }
+    if (w.n + 4U > cap) {
+        return 0;
+    }
+    put_u32(&w, crc32_of(buf, w.n));
+    return w.n;
+}
+
+int hf_ctlapp_state_restore(hf_ctlapp_t *a, const uint8_t *buf, size_t len, int64_t now_us)
+{
+    if (a == NULL || buf == NULL || len < 8U || len > sizeof a->restored_buf) {
+        return -EBADMSG;
+    }
+    uint32_t crc = 0;
+    memcpy(&crc, buf + len - 4U, sizeof crc);
+    if (crc != crc32_of(buf, len - 4U)) {
+        return -EBADMSG;
+    }
+    rbuf_t r = {buf, len - 4U, 0};
+    bool ok = true;
+    if (get_u32(&r, &ok) != STATE_MAGIC || get_u32(&r, &ok) != STATE_VERSION || !ok) {
+        return -EBADMSG;
+    }
+    if (get_u32(&r, &ok) != vessel_print(&a->vessel)) {
+        return -EXDEV;
+    }
+    int64_t saved_us = 0;
+    uint32_t gen = 0;
+    int32_t mode = 0;
+    ok = get(&r, &saved_us, sizeof saved_us) && ok;
+    gen = get_u32(&r, &ok);
+    ok = get(&r, &mode, sizeof mode) && ok;
+    hf_bridge_setpoint_t sp;
+    memset(&sp, 0, sizeof sp);
+    sp.mode = HF_BRIDGE_MODE_DP;
+    sp.pos_ned_m[0] = get_f64(&r, &ok);
+    sp.pos_ned_m[1] = get_f64(&r, &ok);
+    sp.heading_rad = get_f64(&r, &ok);
+    sp.depth_m = get_f64(&r, &ok);
+    for (unsigned j = 0; j < HF_DOF; ++j) {
+        sp.max_speed[j] = get_f64(&r, &ok);
+    }
+    static hf_bridge_track_t t; /* 1 kB, as in hf_ctlapp_rx */
+    memset(&t, 0, sizeof t);
+    t.n = get_u32(&r, &ok);
+    t.start = get_u32(&r, &ok);
+    t.accept_radius_m = get_f64(&r, &ok);
+    for (uint32_t i = 0; i < HF_GUID_MAX_WP; ++i) {
+        t.north_m[i] = get_f64(&r, &ok);
+        t.east_m[i] = get_f64(&r, &ok);
+        t.heading_rad[i] = get_f64(&r, &ok);
+        t.depth_m[i] = get_f64(&r, &ok);
+        t.speed_m_s[i] = get_f64(&r, &ok);
+    }
+    if (!ok || r.at != r.n) {
+        return -EBADMSG;
+    }
+    const double age_s = (double)(now_us - saved_us) * 1e-6;
+    if (!(age_s >= -1.0 && age_s <= HF_CTLAPP_STATE_MAX_AGE_S)) {
+        return -ESTALE;
+    }
+    (void)gen;
+    /* the content checks of the messages themselves (what a set point or a track may be) */
+    bool content = true;
+    if (mode == (int32_t)HF_BRIDGE_MODE_DP) {
+        const bool both = hf_isfinite(sp.pos_ned_m[0]) && hf_isfinite(sp.pos_ned_m[1]);
+        const bool none = isnan((double)sp.pos_ned_m[0]) && isnan((double)sp.pos_ned_m[1]);
+        content = (both || none) &&
+                  (isnan((double)sp.heading_rad) ||
+                   (hf_isfinite(sp.heading_rad) && hf_fabs(sp.heading_rad) <= HF_PI + HF_R(1e-9)));
+        content = content && (isnan((double)sp.depth_m) ||
+                              (hf_isfinite(sp.depth_m) && sp.depth_m >= HF_R(0.0)));
+        for (unsigned j = 0; j < HF_DOF; ++j) {
+            content = content && !isinf((double)sp.max_speed[j]);
+        }
+    } else if (mode == (int32_t)HF_BRIDGE_MODE_TRACK) {
+        content = t.n >= 1U && t.n <= HF_GUID_MAX_WP && t.start < t.n;
+        for (uint32_t i = 0; content && i < t.n; ++i) {
+            content = hf_isfinite(t.north_m[i]) && hf_isfinite(t.east_m[i]);
+        }
+    } else if (mode != (int32_t)HF_BRIDGE_MODE_IDLE) {
+        content = false;
+    }
+    if (!content) {
+        return -EBADMSG;
+    }
+    if (mode == (int32_t)HF_BRIDGE_MODE_IDLE) {
+        return 1; /* no mission was in force */
+    }
+    /* The mission becomes the pending request: it is applied once the position is known, with
+     * the operating-limit checks of any request (a target or a first waypoint farther than
+     * max(10 L, 200 m) from where the vessel is now is refused). */
+    if (mode == (int32_t)HF_BRIDGE_MODE_DP) {
+        a->sp_req = sp;
+        a->pending = PENDING_SET_POINT;
+    } else {
+        a->track = t;
+        a->have_track = true;
+        a->pending = PENDING_TRACK;
+    }
+    memcpy(a->restored_buf, buf, len);
+    a->restored_len = len;
+    a->restored = true;
+    a->count.restored++;
+    return 0;
+}
+
+bool hf_ctlapp_state_due(const hf_ctlapp_t *a, int64_t now_us)
+{
+    if (a == NULL) {
+        return false;
+    }
+    return !a->state_saved || a->mission_gen != a->state_gen ||
+           (double)(now_us - a->state_us) * 1e-6 >= HF_CTLAPP_STATE_REFRESH_S;
+}
+
+int hf_ctlapp_state_save(hf_ctlapp_t *a, const char *path, int64_t now_us)
+{
+    if (a == NULL || path == NULL || path[0] == '\0') {
+        return -EINVAL;
+    }
+    uint8_t buf[sizeof a->restored_buf];
+    const size_t n = hf_ctlapp_state_encode(a, now_us, buf, sizeof buf);
+    if (n == 0U) {
+        return -ENOSPC;
+    }
+    char tmp[4096];
+    const int k = snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    if (k < 0 || (size_t)k >= sizeof tmp) {
+        return -ENAMETOOLONG;
+    }
+    const int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    if (fd < 0) {
+        return -errno;
+    }
+    const ssize_t w = write(fd, buf, n);
+    const int werr = w < 0 ? errno : 0;
+    if (close(fd) != 0 || w != (ssize_t)n) {
+        (void)unlink(tmp);
+        return werr != 0 ? -werr : -EIO;
+    }
+    /* rename() replaces the old file atomically: a reader sees the old record or the new one */
+    if (rename(tmp, path) != 0) {
+        const int e = errno;
+        (void)unlink(tmp);
+        return -e;
+    }
+    a->state_saved = true;
+    a->state_gen = a->mission_gen;
+    a->state_us = now_us;
+    a->count.state_saves++;
+    return 0;
+}
+
+int hf_ctlapp_state_load(hf_ctlapp_t *a, const char *path, int64_t now_us)
+{
+    if (a == NULL || path == NULL || path[0] == '\0') {
+        return -EINVAL;
+    }
+    const int fd = open(path, O_RDONLY);
+    if (fd < 0) {
+        return -errno;
+    }
+    uint8_t buf[sizeof a->restored_buf + 1U];
+    const ssize_t n = read(fd, buf, sizeof buf);
+    (void)close(fd);
+    if (n <= 0 || (size_t)n > sizeof a->restored_buf) {
+        return -EBADMSG;
+    }
+    return hf_ctlapp_state_restore(a, buf, (size_t)n, now_us);
+}
+
+const char *hf_ctlapp_state_strerror(int code)
+{
+    switch (code) {
+    case 0:
+        return "mission restored (applied with the operating-limit checks once the position is "
+               "known)";
+    case 1:
+        return "no mission was in force (IDLE)";
+    case -ENOENT:
+        return "no state file (first start)";
+    case -EBADMSG:
+        return "not a valid state record (format, checksum or content): ignored";
+    case -EXDEV:
+        return "the state record belongs to another vessel: ignored";
+    case -ESTALE:
+        return "the state record is older than HF_CTLAPP_STATE_MAX_AGE_S: ignored (the "
+               "operator re-sends the mission)";
+    default:
+        return "cannot read the state file";
+    }
 }

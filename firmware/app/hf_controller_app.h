@@ -1,6 +1,7 @@
 /// @file hf_controller_app.h
 /// The logic of the hf-controller process between the LCM bridge and the core, without LCM,
-/// clocks or stdio (so tests drive it with encoded messages and no socket): modes, the mission
+/// clocks or stdio (so tests drive it with encoded messages and no socket; only the state file,
+/// hf_ctlapp_state_save / _load, uses POSIX file calls): modes, the mission
 /// (set points and waypoints, with the operating-limit checks), thruster readiness from the
 /// drives' fault bits, one core tick per call, and the outgoing HF_CMD / HF_STATUS content.
 /// docs/controller.md describes the behaviour; hf_controller_main.c runs it on LCM.
@@ -80,6 +81,13 @@ extern "C" {
 /// Thruster feedback older than this is stale (ALARM_FEEDBACK_STALE; detection paused), s.
 #define HF_CTLAPP_FB_STALE_S 2.0
 
+/// The mission kept across a restart (hf_ctlapp_state_*): a record older than this when it is
+/// read back is ignored, s; the record is rewritten at least this often while running, s.
+#define HF_CTLAPP_STATE_MAX_AGE_S 120.0
+#define HF_CTLAPP_STATE_REFRESH_S 10.0
+/// Size of a state record, bytes (at most).
+#define HF_CTLAPP_STATE_BYTES 1536
+
 /// Counters since hf_ctlapp_init.
 typedef struct {
     uint32_t ticks;                       ///< hf_ctlapp_tick calls
@@ -109,6 +117,8 @@ typedef struct {
     uint32_t fixed_angle_sets; ///< stuck azimuths given (or moved to) a fixed angle in the core
     uint32_t heading_still;    ///< compass freezes found by the still rule (no turn needed)
     uint32_t fixed_angle_refused; ///< stuck azimuths left out: reported angle outside its range
+    uint32_t restored;            ///< missions restored from a state record
+    uint32_t state_saves;         ///< state records written
 } hf_ctlapp_counters_t;
 
 /// Timing of the tick, from the loop (hf_rt), for HF_STATUS.
@@ -184,6 +194,16 @@ typedef struct {
     bool have_target;
     hf_real_t target[HF_DOF]; ///< DP target of the control point in force
     hf_waypoint_t wp[HF_GUID_MAX_WP];
+    hf_real_t target_depth_m;         ///< depth target of the DP mission (NaN: none)
+    hf_real_t target_speed[HF_DOF];   ///< speed limits of the DP mission (NaN: the vessel's)
+    hf_bridge_track_t track_in_force; ///< the waypoint list of the TRACK mission in force
+    uint32_t mission_gen;             ///< +1 whenever the mission in force changes
+    bool state_saved;                 ///< a state record was written
+    uint32_t state_gen;               ///< mission_gen of the last record written
+    int64_t state_us;                 ///< wall clock of the last record written, us
+    bool restored;                    ///< a restored mission waits for the position
+    size_t restored_len;              ///< its record (kept as read until applied)
+    uint8_t restored_buf[HF_CTLAPP_STATE_BYTES];
     const char *refusal;  ///< why the last request was refused (static string), NULL if none
     int32_t refusal_code; ///< HOLDFAST_CONTROLLER_STATUS_T_REFUSE_* of the last refusal
 
@@ -222,6 +242,38 @@ void hf_ctlapp_rx(void *app, hf_bridge_rx_t chan, const void *data, size_t len);
 /// allocation in this very tick. Never fails; every command is finite and within its rating.
 void hf_ctlapp_tick(hf_ctlapp_t *a, const hf_ctlapp_tick_in_t *ti, holdfast_thruster_command_t *cmd,
                     holdfast_controller_status_t *st);
+
+/// The mission in force as a state record (docs/safety.md section 6): the vessel it belongs
+/// to, now_us (wall clock, us), the mode, the DP target (control point x, y, heading; depth;
+/// speed limits) or the TRACK waypoint list from the waypoint being approached, a CRC-32;
+/// host byte order (the file stays on its machine). While a restored mission waits for the
+/// position, the record it came from (its age keeps running). Returns the size (at most
+/// HF_CTLAPP_STATE_BYTES), 0 for NULL or a too small buffer.
+size_t hf_ctlapp_state_encode(const hf_ctlapp_t *a, int64_t now_us, uint8_t *buf, size_t cap);
+
+/// Read a state record back (after hf_ctlapp_init): 0 when a DP or TRACK mission was restored
+/// (it becomes the pending request, applied once the position is known, with the operating-
+/// limit checks of any request: a target farther than max(10 L, 200 m) from where the vessel
+/// is now is refused); 1 when the record says IDLE (nothing to do); -EBADMSG (size, CRC,
+/// format or content), -EXDEV (another vessel), -ESTALE (older than HF_CTLAPP_STATE_MAX_AGE_S
+/// or more than 1 s in the future): ignored, the controller starts in IDLE as without a file.
+int hf_ctlapp_state_restore(hf_ctlapp_t *a, const uint8_t *buf, size_t len, int64_t now_us);
+
+/// A state record is due: never written, the mission changed since, or
+/// HF_CTLAPP_STATE_REFRESH_S elapsed since the last one (so its age says how long ago the
+/// controller was alive with it).
+bool hf_ctlapp_state_due(const hf_ctlapp_t *a, int64_t now_us);
+
+/// Write the record to `path` atomically: to `path`.tmp (mode 0600), then rename() over path
+/// (a reader sees the old record or the new one, never a part; no fsync: a controller crash
+/// keeps the page cache, and a record torn by a power loss fails its CRC). 0, or -errno.
+int hf_ctlapp_state_save(hf_ctlapp_t *a, const char *path, int64_t now_us);
+
+/// Read `path` and hf_ctlapp_state_restore it: its result, or -errno (-ENOENT: no file).
+int hf_ctlapp_state_load(hf_ctlapp_t *a, const char *path, int64_t now_us);
+
+/// One sentence for a hf_ctlapp_state_load / _restore result (static string).
+const char *hf_ctlapp_state_strerror(int code);
 
 /// The all-stop command (thrust 0, rpm 0, nothing enabled, the last commanded angles), seq -1.
 void hf_ctlapp_stop_cmd(const hf_ctlapp_t *a, int64_t now_us, holdfast_thruster_command_t *cmd);

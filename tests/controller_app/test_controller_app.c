@@ -9,6 +9,9 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
+#include <errno.h>
+#include <stdlib.h>
 #include <cmocka.h>
 
 #include "hf_controller_app.h"
@@ -1100,6 +1103,113 @@ test_ctlapp__slow_compass_freeze_without_a_gyro_caught_and_healthy_compasses_qui
     }
 }
 
+/// The mission kept across a restart (hf_ctlapp_state_*, docs/safety.md section 6): the DP
+/// target and the TRACK list survive encode -> a fresh app -> restore, bit for bit, and are
+/// applied with the operating-limit checks; a damaged, foreign, stale record is ignored.
+static void test_ctlapp__mission_kept_across_a_restart_with_a_validity_check(void **state)
+{
+    (void)state;
+    static uint8_t rec[HF_CTLAPP_STATE_BYTES], bad[HF_CTLAPP_STATE_BYTES];
+    const int64_t now = T0_US;
+    /* DP: the accepted target (given with a NaN heading: resolved to the present one) */
+    assert_int_equal(hf_ctlapp_init(&g_app, &g_tanker, 0.5), HF_OK);
+    assert_true(hf_ctlapp_state_due(&g_app, now));
+    rx(HF_BRIDGE_RX_SETPOINT, tm_setpoint(g_buf, HOLDFAST_SETPOINT_T_MODE_DP, 5.0, -3.0, NAN, NAN));
+    for (int64_t k = 0; k < 20; ++k) {
+        meas_tick(k, 120.0, 0.0, PI - 0.01);
+    }
+    assert_int_equal(g_app.mode, HF_BRIDGE_MODE_DP);
+    const double tgt[3] = {(double)g_app.target[0], (double)g_app.target[1],
+                           (double)g_app.target[2]};
+    const uint32_t gen = g_app.mission_gen;
+    assert_true(gen > 0U);
+    const size_t n = hf_ctlapp_state_encode(&g_app, now, rec, sizeof rec);
+    assert_true(n > 0U && n <= HF_CTLAPP_STATE_BYTES);
+    /* the restarted controller: IDLE until the record is read, then DP on the same target */
+    assert_int_equal(hf_ctlapp_init(&g_app, &g_tanker, 0.5), HF_OK);
+    assert_int_equal(hf_ctlapp_state_restore(&g_app, rec, n, now + 30000000), 0);
+    assert_int_equal(g_app.mode, HF_BRIDGE_MODE_IDLE); /* applied once the position is known */
+    /* until then its record is the one kept (a save now rewrites the same bytes) */
+    assert_int_equal(hf_ctlapp_state_encode(&g_app, now + 30000000, bad, sizeof bad), n);
+    assert_memory_equal(bad, rec, n);
+    meas_tick(100, 120.3, 0.2, PI - 0.012);
+    assert_int_equal(g_app.mode, HF_BRIDGE_MODE_DP);
+    assert_true((double)g_app.target[0] == tgt[0] && (double)g_app.target[1] == tgt[1] &&
+                (double)g_app.target[2] == tgt[2]);
+    assert_true(g_cmd.mode == HOLDFAST_THRUSTER_COMMAND_T_MODE_DP);
+    print_message("DP target (%.3f, %.3f, %.4f) kept across a restart 30 s later (record %zu "
+                  "bytes)\n",
+                  tgt[0], tgt[1], tgt[2], n);
+    /* damaged, another vessel's, stale, from the future: ignored, IDLE as without a file */
+    for (size_t i = 0; i < n; i += 7) {
+        memcpy(bad, rec, n);
+        bad[i] ^= 0x10;
+        assert_int_equal(hf_ctlapp_init(&g_app, &g_tanker, 0.5), HF_OK);
+        assert_int_equal(hf_ctlapp_state_restore(&g_app, bad, n, now), -EBADMSG);
+        assert_int_equal(g_app.pending, 0);
+    }
+    assert_int_equal(hf_ctlapp_state_restore(&g_app, rec, n - 1, now), -EBADMSG);
+    assert_int_equal(
+        hf_ctlapp_state_restore(&g_app, rec, n,
+                                now + (int64_t)(HF_CTLAPP_STATE_MAX_AGE_S * 1e6) + 1000000),
+        -ESTALE);
+    assert_int_equal(hf_ctlapp_state_restore(&g_app, rec, n, now - 5000000), -ESTALE);
+    assert_int_equal(g_app.pending, 0);
+    assert_int_equal(hf_ctlapp_init(&g_app, &g_rov, 0.5), HF_OK);
+    assert_int_equal(hf_ctlapp_state_restore(&g_app, rec, n, now), -EXDEV);
+    /* a target the vessel is now far from (3.6 km away: beyond max(10 L, 200 m)): refused */
+    assert_int_equal(hf_ctlapp_init(&g_app, &g_tanker, 0.5), HF_OK);
+    assert_int_equal(hf_ctlapp_state_restore(&g_app, rec, n, now), 0);
+    meas_tick(0, 3720.0, 0.0, PI);
+    assert_int_equal(g_app.mode, HF_BRIDGE_MODE_IDLE);
+    assert_int_equal(g_st.refusal, HOLDFAST_CONTROLLER_STATUS_T_REFUSE_DISTANCE);
+    /* IDLE: nothing to restore */
+    assert_int_equal(hf_ctlapp_init(&g_app, &g_tanker, 0.5), HF_OK);
+    const size_t ni = hf_ctlapp_state_encode(&g_app, now, bad, sizeof bad);
+    assert_int_equal(hf_ctlapp_state_restore(&g_app, bad, ni, now), 1);
+
+    /* TRACK: the list from the waypoint being approached */
+    assert_int_equal(hf_ctlapp_init(&g_app, &g_tanker, 0.5), HF_OK);
+    const double nn[3] = {0.0, -200.0, -200.0}, ee[3] = {50.0, 50.0, 250.0};
+    rx(HF_BRIDGE_RX_WAYPOINTS, tm_waypoints(g_buf, 3, nn, ee));
+    rx(HF_BRIDGE_RX_SETPOINT,
+       tm_setpoint(g_buf, HOLDFAST_SETPOINT_T_MODE_TRACK, NAN, NAN, NAN, NAN));
+    meas_tick(0, 120.0, 0.0, PI);
+    assert_int_equal(g_app.mode, HF_BRIDGE_MODE_TRACK);
+    /* as if the guidance had passed the first waypoint (the record takes the leg from the
+     * core's status) */
+    g_app.out.st.ref.leg = 1U;
+    const uint32_t leg = g_app.out.st.ref.leg;
+    const size_t nt = hf_ctlapp_state_encode(&g_app, now, rec, sizeof rec);
+    assert_int_equal(hf_ctlapp_init(&g_app, &g_tanker, 0.5), HF_OK);
+    assert_int_equal(hf_ctlapp_state_restore(&g_app, rec, nt, now + 5000000), 0);
+    assert_int_equal(g_app.track.n, 3);
+    assert_int_equal(g_app.track.start, leg);
+    assert_true((double)g_app.track.north_m[2] == -200.0 && (double)g_app.track.east_m[2] == 250.0);
+    meas_tick(10, 120.0, 0.0, PI);
+    assert_int_equal(g_app.mode, HF_BRIDGE_MODE_TRACK);
+    print_message("TRACK kept across a restart: 3 waypoints, resumed at waypoint %u\n", leg);
+
+    /* the file: written atomically (path.tmp, then rename), read back; none: -ENOENT */
+    char dir[] = "/tmp/hf_state_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[64], tmp[72];
+    snprintf(path, sizeof path, "%s/mission", dir);
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    assert_int_equal(hf_ctlapp_state_load(&g_app, path, now), -ENOENT);
+    assert_int_equal(hf_ctlapp_state_save(&g_app, path, now), 0);
+    assert_int_equal(access(tmp, F_OK), -1);
+    assert_false(hf_ctlapp_state_due(&g_app, now + 1000000));
+    assert_true(hf_ctlapp_state_due(&g_app, now + (int64_t)(HF_CTLAPP_STATE_REFRESH_S * 1e6)));
+    assert_int_equal(hf_ctlapp_init(&g_app, &g_tanker, 0.5), HF_OK);
+    assert_int_equal(hf_ctlapp_state_load(&g_app, path, now + 1000000), 0);
+    meas_tick(20, 120.0, 0.0, PI);
+    assert_int_equal(g_app.mode, HF_BRIDGE_MODE_TRACK);
+    assert_true(hf_ctlapp_state_due(&g_app, now + 2000000)); /* the mission was applied: new gen */
+    assert_int_equal(unlink(path), 0);
+    assert_int_equal(rmdir(dir), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1118,6 +1228,7 @@ int main(void)
         cmocka_unit_test(
             test_ctlapp__slow_compass_freeze_without_a_gyro_caught_and_healthy_compasses_quiet),
         cmocka_unit_test(test_ctlapp__thruster_faults_found_from_feedback_and_reallocated),
+        cmocka_unit_test(test_ctlapp__mission_kept_across_a_restart_with_a_validity_check),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }
