@@ -6,6 +6,15 @@
                     seed); the BLS stays inside the 50 m watch circle after the warm-up. The
                     same run without drops is the reference; both are printed.
 
+  mission_kept_across_restart
+                    [DP-tanker] Env-I in real time (hf-plant --cmd-timeout 2), hf-controller at
+                    10 Hz with --state-file: the operator moves the DP target to (15, 10) m,
+                    the controller is killed (SIGKILL) 40 s later and a new one started 5 s
+                    after that with the same state file and no operator message: it is in DP
+                    on the same target (its cp_distance_m is the distance of its estimated
+                    control point to (15, 10), not to the scenario's (0, 0)) and holds it.
+                    Exit 77 (skipped) when hf-controller has no --state-file.
+
 usage: test_reliability.py HF_CONTROLLER HF_PLANT CASE
 (PYTHONPATH must hold the generated holdfast types.) Exit 77 (skipped) when hf-plant has no
 --drop-meas. Network: inside `unshare -n` (loopback with a multicast route), ttl=0.
@@ -126,6 +135,145 @@ def case_meas_drop_10pct(ctl, plant, argv):
               f"max {st1['max']:.2f} m")
         fails += not ok
     print(f"meas_drop_10pct: {'FAILED' if fails else 'passed'} ({fails} failures)")
+    return 1 if fails else 0
+
+
+def ctl_has(ctl, flag):
+    p = subprocess.run([ctl, "--help"], capture_output=True, text=True, timeout=30)
+    return flag in p.stdout + p.stderr
+
+
+def case_mission_kept_across_restart(ctl, plant, argv):
+    if not ctl_has(ctl, "--state-file"):
+        print("hf-controller has no --state-file: skipped")
+        return 77
+    if (rc := in_netns(argv)) is not None:
+        return rc
+    import signal
+    import tempfile
+    import threading
+    import lcm
+    import holdfast
+    target = (15.0, 10.0, math.pi)
+    r_cp = 120.0  # the tanker's control point, body x (config/vessels/shuttle_tanker.toml)
+    pre, outage, post = 40.0, 5.0, 40.0
+    tmp = tempfile.mkdtemp(prefix="hf_state_")
+    state = os.path.join(tmp, "mission.state")
+    lc = lcm.LCM(URL)
+    clock, status = {}, []
+
+    def on_meas(_c, d):
+        if "offset" not in clock:
+            m = holdfast.measurement_t.decode(d)
+            clock["offset"] = time.monotonic() - m.sim_time_us * 1e-6
+
+    def on_status(_c, d):
+        status.append((time.monotonic(), holdfast.controller_status_t.decode(d)))
+
+    lc.subscribe("HF_MEAS", on_meas)
+    lc.subscribe("HF_STATUS", on_status)
+    stop = threading.Event()
+
+    def pump():
+        while not stop.is_set():
+            lc.handle_timeout(50)
+
+    th = threading.Thread(target=pump, daemon=True)
+    th.start()
+
+    def start_ctl():
+        c = subprocess.Popen([ctl, "--vessel", TANKER, "--lcm-url", URL, "--rate-hz", "10",
+                              "--state-file", state],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        return c, wait_line(c, "hf-controller: vessel ")
+
+    def cp_dists(m):
+        x, y, psi = m.est_pose
+        cx, cy = x + r_cp * math.cos(psi), y + r_cp * math.sin(psi)
+        return math.hypot(cx - target[0], cy - target[1]), math.hypot(cx, cy)
+
+    fails = 0
+
+    def check(ok, what):
+        nonlocal fails
+        print(("ok   " if ok else "FAIL ") + what)
+        fails += not ok
+
+    c1, _ = start_ctl()
+    time.sleep(0.5)
+    total = pre + outage + post + 10.0
+    csv_path = os.path.join(tmp, "truth.csv")
+    p = subprocess.Popen([plant, "--scenario", ENV1, "--lcm-url", URL, "--quiet", "--duration",
+                          str(total), "--csv", csv_path, "--cmd-timeout", "2"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    while "offset" not in clock and p.poll() is None:
+        time.sleep(0.05)
+    time.sleep(3.0)
+    for _ in range(3):  # the operator moves the target (3 times: one lost datagram is no matter)
+        s = holdfast.setpoint_t()
+        s.mode = 1
+        s.pos_ned_m = [target[0], target[1]]
+        s.heading_rad = target[2]
+        s.depth_m = float("nan")
+        s.max_speed = [float("nan")] * 3
+        lc.publish("HF_SETPOINT", s.encode())
+        time.sleep(0.5)
+    time.sleep(pre - 4.5)
+    before = [m for _, m in status if m.mode == 1]
+    c1.send_signal(signal.SIGKILL)
+    c1.wait()
+    t_kill = time.monotonic()
+    last1 = before[-1] if before else None
+    d_kill = cp_dists(last1) if last1 else (float("nan"), float("nan"))
+    time.sleep(outage)
+    check(os.path.exists(state) and not os.path.exists(state + ".tmp"),
+          f"state file written atomically ({os.path.getsize(state) if os.path.exists(state) else 0}"
+          " bytes, no .tmp left)")
+    c2, early = start_ctl()
+    t_restart = time.monotonic()
+    time.sleep(post)
+    after = [(t - t_restart, m) for t, m in status if t > t_restart]
+    c2.send_signal(signal.SIGTERM)
+    try:
+        ce = c2.communicate(timeout=30)[1]
+    except subprocess.TimeoutExpired:
+        c2.kill()
+        ce = ""
+    po, pe = p.communicate(timeout=total + 120)
+    stop.set()
+    th.join()
+    note = [ln for ln in (early + ce).splitlines() if "state file" in ln]
+    print("  c2 " + (note[0] if note else "(no state-file note)"))
+    check(last1 is not None and last1.cp_distance_m > 0.0,
+          f"first controller in DP on the moved target before the kill (cp_distance "
+          f"{last1.cp_distance_m if last1 else float('nan'):.2f} m, to (15, 10) {d_kill[0]:.2f} m)")
+    check(any("restored" in ln for ln in note), "the restarted controller read the mission back")
+    dp = [(t, m) for t, m in after if m.mode == 1]
+    t_dp = dp[0][0] if dp else float("nan")
+    check(bool(dp) and t_dp < 10.0 and len(dp) >= 0.8 * len(after),
+          f"restarted controller in DP {t_dp:.1f} s after its start, without an operator message "
+          f"({len(dp)} of {len(after)} statuses in DP)")
+    worst_t, worst_other = 0.0, float("inf")
+    for t, m in dp:
+        if t < 2.0:
+            continue
+        dt_, d0 = cp_dists(m)
+        worst_t = max(worst_t, abs(m.cp_distance_m - dt_))
+        if t < 5.0:  # near the old position the two candidate targets are far apart in distance
+            worst_other = min(worst_other, abs(m.cp_distance_m - d0))
+    check(worst_t < 1.0 and worst_other > 5.0,
+          f"its target is (15, 10): |cp_distance - distance to (15, 10)| at most {worst_t:.2f} m "
+          f"throughout, |cp_distance - distance to the scenario's (0, 0)| at least "
+          f"{worst_other:.2f} m in the first 5 s")
+    if dp:
+        d_end = dp[-1][1].cp_distance_m
+        d_first = dp[0][1].cp_distance_m
+        check(d_end < max(d_first, last1.cp_distance_m if last1 else 0.0) + 3.0,
+              f"the target held: cp_distance {d_first:.2f} m at the restart, {d_end:.2f} m "
+              f"{dp[-1][0]:.0f} s later (at the kill {last1.cp_distance_m if last1 else 0:.2f} m)")
+    import shutil
+    shutil.rmtree(tmp, ignore_errors=True)
+    print(f"mission_kept_across_restart: {'FAILED' if fails else 'passed'} ({fails} failures)")
     return 1 if fails else 0
 
 
