@@ -9,6 +9,8 @@ Figures, each beside a baseline measured in the same run:
     --can-latency in the closed loop (tanker Env-I over CAN, tools/hil), p50 / p99 / max, against
     the bare write -> receive-timestamp latency of one socket (hf_can_bench latency);
   - the closed loop's bus traffic (frames/s of candump.log, simulated seconds per wall second);
+  - CAN FD against classic CAN in the same boot (vcan0 at MTU 72): frames/s and payload bytes/s
+    of the transport without loss, the same 8-byte frames as struct canfd_frame (FDF + BRS);
   - the CAN VM's boot-and-run overhead (tools/vm/run -- true), apart from the figures above.
 Where the kernel has vcan everything runs directly (no VM line). Wall-clock figures on a shared
 machine vary from run to run; the baseline beside each figure is from the same moment.
@@ -89,7 +91,8 @@ def main(argv=None):
         res["bench_error"] = str(e)
     res["trials"] = trials
     raw = [t for t in trials if t["mode"] == "raw"]
-    trn = [t for t in trials if t["mode"] == "rate"]
+    trn = [t for t in trials if t["mode"] == "rate" and t.get("section") != "fd"]
+    fdt = [t for t in trials if t["mode"] == "rate" and t.get("section") == "fd"]
     lat = next((t for t in trials if t["mode"] == "latency"), {})
     ok_raw = [t for t in raw if t["received"] == t["sent"]]
     ok_trn = [t for t in trn if t["missing"] == 0 and t["counter_gaps"] == 0 and
@@ -98,6 +101,17 @@ def main(argv=None):
     res["raw_max_fps"] = max((t["tx_fps"] for t in raw), default=None)
     res["transport_lossless_fps"] = max((t["tx_fps"] for t in ok_trn), default=None)
     res["transport_max_fps"] = max((t["tx_fps"] for t in trn), default=None)
+
+    def lossless(t):
+        return (t["missing"] == 0 and t["counter_gaps"] == 0 and t["refused"] == 0 and
+                t["dropped_at_sender"] == 0 and t.get("tx_errors", 0) == 0 and
+                t["sent"] == t["frames"] and (not t.get("fd") or t.get("received_fd") == t["received"]))
+    for kind, is_fd in (("classic", False), ("fd", True)):
+        ok = [t for t in fdt if bool(t.get("fd")) == is_fd and lossless(t)]
+        best = max(ok, key=lambda t: t["tx_fps"], default=None)
+        res[f"mtu72_{kind}_lossless_fps"] = best["tx_fps"] if best else None
+        res[f"mtu72_{kind}_lossless_payload_Bps"] = best["tx_fps"] * 8 if best else None
+        res[f"mtu72_{kind}_socket_Bps"] = best["tx_fps"] * (72 if is_fd else 16) if best else None
     res["socket_latency"] = lat
     try:
         with open(os.path.join(out, "loop/summary.json")) as f:
@@ -132,6 +146,13 @@ def main(argv=None):
           f"{lp.get('own_frames')} frames, closed loop) | {f(lat.get('p50_us'), '{:.1f}')} / "
           f"{f(lat.get('p99_us'), '{:.1f}')} / {f(lat.get('max_us'), '{:.1f}')} (write -> receive "
           "timestamp, one socket) |")
+    if fdt:
+        emit(f"| CAN FD, frames/s without loss (same boot, vcan0 MTU 72) | FD: "
+             f"{f(res['mtu72_fd_lossless_fps'])} frames/s, {f(res['mtu72_fd_lossless_payload_Bps'])} "
+             f"payload B/s ({f(res['mtu72_fd_socket_Bps'])} B/s through the socket, 72 per frame) | "
+             f"classic: {f(res['mtu72_classic_lossless_fps'])} frames/s, "
+             f"{f(res['mtu72_classic_lossless_payload_Bps'])} payload B/s "
+             f"({f(res['mtu72_classic_socket_Bps'])} B/s, 16 per frame) |")
     emit(f"| closed loop over CAN | {bus.get('frames')} frames, "
           f"{f(bus.get('mean_rate_fps'))} frames/s; {f(res['loop'].get('sim_s'))} s simulated in "
           f"{f(res['loop'].get('wall_s'), '{:.1f}')} s | |")
@@ -150,6 +171,12 @@ def main(argv=None):
         emit(f"  transport target {t['target_fps']:.0f}/s: sent {t['sent']} at {t['tx_fps']:.0f}/s, "
               f"received {t['received']} ({t['rx_fps']:.0f}/s), missing {t['missing']}, counter gaps "
               f"{t['counter_gaps']}, refused {t['refused']}, dropped at sender {t['dropped_at_sender']}")
+    for t in fdt:
+        emit(f"  {'FD' if t.get('fd') else 'classic'} (MTU 72) target {t['target_fps']:.0f}/s: sent "
+             f"{t['sent']} at {t['tx_fps']:.0f}/s, received {t['received']} (FD {t.get('received_fd')}, "
+             f"{t['rx_fps']:.0f}/s, {t.get('rx_payload_bytes_s', 0):.0f} payload B/s), missing "
+             f"{t['missing']}, counter gaps {t['counter_gaps']}, refused {t['refused']}, dropped at "
+             f"sender {t['dropped_at_sender']}, write errors {t.get('tx_errors')}")
     if a.md:
         with open(a.md, "w") as fh:
             fh.write("## CAN transport (tools/bench_can.py, docs/benchmarks-can.md)\n\n" +

@@ -6,7 +6,11 @@
 #   transport: hf_can_bench rate (hf_can_socket + codec, ThrCmd frames with Counter and CRC,
 #              a separate receiver process unpacking and sequence-checking them);
 #   latency:   hf_can_bench latency (write -> the receive socket's kernel timestamp), the floor
-#              under the controller's tick-to-wire latency.
+#              under the controller's tick-to-wire latency;
+#   fd:        IFACE set to MTU 72, then the transport trial with classic frames and with CAN FD
+#              frames (hf_can_bench rate ... fd: the same 8-byte frames as struct canfd_frame,
+#              FDF + BRS), unpaced and at 5000/s, alternating, tagged "section": "fd"; MTU 16
+#              again at the end.
 # usage: bench_inner.sh BENCH_EXE IFACE FRAMES
 set -euo pipefail
 exe=$1 ifc=$2 n=$3
@@ -30,3 +34,10 @@ for fps in 1000 2000 5000 10000 20000 0; do
   "$exe" "$ifc" rate "$n" "$fps"
 done
 "$exe" "$ifc" latency 2000
+ip link set "$ifc" down && ip link set "$ifc" mtu 72 && ip link set "$ifc" up
+for fps in 5000 0; do
+  for kind in classic fd; do
+    "$exe" "$ifc" rate "$n" "$fps" $([ $kind = fd ] && echo fd) | sed 's/^{/{"section": "fd", /'
+  done
+done
+ip link set "$ifc" down && ip link set "$ifc" mtu 16 && ip link set "$ifc" up

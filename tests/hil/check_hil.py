@@ -4,7 +4,8 @@ wrote: one line per check ("PASS name: figures" / "FAIL name: why"), exit 1 when
 usage: check_hil.py OUT_DIR DBC [--tol FRAC] [--ref-prefix-s S]
 OUT_DIR holds tanker/ (tools/hil, tanker Env-I), lcm/ (tools/sim, the same scenario over LCM
 only), faults/ (tools/hil, tests/hil/tanker_env1_faults.toml with frames injected and the
-controller killed) and optionally extra_*/ (scripts run inside the VM: extra.json).
+controller killed) and optionally extra_*/ (scripts run inside the VM: extra.json), among them
+extra_direct_fd/ (tools/hil --where direct --can-fd run inside the VM guest: its run/ folder).
 
 Independent of the code under test: frames are decoded with cantools from the DBC (loaded
 strict), the CRC-8/SAE-J1850 and the counter rule are computed here, the commands come from
@@ -39,14 +40,20 @@ def load_json(path):
         return json.load(f)
 
 
-def read_candump(path):
-    """[(t_wall_s, id, bytes)] in bus order."""
+CANDUMP_LINE = re.compile(r"\((\d+\.\d+)\) \S+ ([0-9A-Fa-f]+)#(#[0-9A-Fa-f])?([0-9A-Fa-f]*)\s*$")
+
+
+def read_candump(path, flags=None):
+    """[(t_wall_s, id, bytes)] in bus order. flags (a list): gets per frame None for a classic
+    frame, the CAN FD flags (candump -L "ID##F...": F = FDF | BRS | ESI bits) for an FD one."""
     out = []
     with open(path) as f:
         for line in f:
-            m = re.match(r"\((\d+\.\d+)\) \S+ ([0-9A-Fa-f]+)#([0-9A-Fa-f]*)\s*$", line)
+            m = CANDUMP_LINE.match(line)
             if m:
-                out.append((float(m.group(1)), int(m.group(2), 16), bytes.fromhex(m.group(3))))
+                out.append((float(m.group(1)), int(m.group(2), 16), bytes.fromhex(m.group(4))))
+                if flags is not None:
+                    flags.append(int(m.group(3)[1], 16) if m.group(3) else None)
     return out
 
 
@@ -125,16 +132,19 @@ def wrap(a):
     return math.atan2(math.sin(a), math.cos(a))
 
 
-def check_frames(out, db):
-    name = "candump.log decoded with cantools matches the HF_CMD commands frame for frame, every CRC and Counter right"
+def check_frames(out, db, run="tanker", name=None, fd=False):
+    """The run's candump.log against its HF_CMD and the DBC (fd: every frame a CAN FD frame with
+    bit-rate switch, decoded with the FD DBC)."""
+    name = name or "candump.log decoded with cantools matches the HF_CMD commands frame for frame, every CRC and Counter right"
+    flags = []
     try:
-        frames = read_candump(os.path.join(out, "tanker/candump.log"))
-        summ = load_json(os.path.join(out, "tanker/summary.json"))
+        frames = read_candump(os.path.join(out, run, "candump.log"), flags)
+        summ = load_json(os.path.join(out, run, "summary.json"))
         n = len(summ["can"]["plant"]["drives"])
-        cmds = load_cmds(os.path.join(out, "tanker/lcm.log"))
+        cmds = load_cmds(os.path.join(out, run, "lcm.log"))
     except (OSError, KeyError, ValueError, TypeError) as e:
         result(False, name, f"{type(e).__name__}: {e}")
-        return
+        return False
     msgs = {m.frame_id: m for m in db.messages}
     undecodable = 0
     per_id = {}
@@ -182,9 +192,89 @@ def check_frames(out, db):
     text = (f"{len(frames)} frames ({', '.join(f'{k} {v}' for k, v in kinds.items())}), "
             f"{len(cmds)} HF_CMD x {n} thrusters compared, mismatches {mism}, undecodable "
             f"{undecodable}, bad CRC {len(bad_crc)}, counter breaks {len(bad_ctr)}")
+    ok_fmt = True
+    if fd:
+        n_fd = sum(1 for f in flags if f is not None)
+        n_brs = sum(1 for f in flags if f is not None and f & 1)
+        ok_fmt = n_fd == len(frames) and n_brs == len(frames) and all(m.is_fd for m in db.messages)
+        text += f"; CAN FD frames {n_fd} of {len(frames)}, with BRS {n_brs}, DBC messages all FD"
+    else:
+        ok_fmt = all(f is None for f in flags)
     text += " (tolerance one wire step: 0.001 rpm, 0.25 N, 1e-4 rad; the codec computes in float)"
-    result(mism == 0 and undecodable == 0 and not bad_crc and not bad_ctr and len(cmds) > 0,
-           name, text + (f"; first: {why}" if why else ""))
+    ok = (mism == 0 and undecodable == 0 and not bad_crc and not bad_ctr and len(cmds) > 0
+          and ok_fmt)
+    result(ok, name, text + (f"; first: {why}" if why else ""))
+    return ok
+
+
+# ---- zero heap in the loop with --can (hf-controller-heapcount) --------------------------------
+HEAP_LINE = re.compile(r"heap calls\s+(\d+) in (\d+) steady-state ticks \((window (?:in)?complete); "
+                       r"ticks (\d+)\.\.(\d+)\); (\d+) since start")
+
+
+def heap_figures(path):
+    """(calls in the window, ticks, complete, first tick, last tick, calls since start) from
+    hf-controller-heapcount's summary, None when the line is missing."""
+    with open(path) as f:
+        m = HEAP_LINE.search(f.read())
+    if not m:
+        return None
+    return (int(m.group(1)), int(m.group(2)), m.group(3) == "window complete", int(m.group(4)),
+            int(m.group(5)), int(m.group(6)))
+
+
+def check_heap(out, run="tanker", what="--can vcan0, tanker Env-I"):
+    name = f"zero heap calls per tick in the controller's loop with {what} (hf-controller-heapcount)"
+    try:
+        h = heap_figures(os.path.join(out, run, "controller.out"))
+        if h is None:
+            result(False, name, f"no heap line in {run}/controller.out (hf-controller-heapcount "
+                   "not built, or the run failed)")
+            return
+        n, ticks, complete, t0, t1, total = h
+        result(n == 0 and complete and ticks >= 100 and total > 100, name,
+               f"{n} heap calls in {ticks} ticks ({t0}..{t1}, after the start-up), "
+               f"{n / max(ticks, 1):.3g} per tick; {total} calls since start (LCM, glib, the CAN "
+               f"sockets' set-up)")
+    except (OSError, ValueError) as e:
+        result(False, name, f"{type(e).__name__}: {e}")
+
+
+# ---- tools/hil's direct path (no VM) with CAN FD, run inside the VM guest -------------------
+def check_direct_fd(out, dbc_fd):
+    d = os.path.join(out, "extra_direct_fd")
+    if not os.path.isdir(d):
+        return
+    sub = "extra_direct_fd/run"
+    try:
+        outer = load_json(os.path.join(out, "hil-where.json")).get("where")
+    except (OSError, ValueError):
+        outer = None
+    name = ("tools/hil --where direct (unshare -n, its own vcan0) ran " +
+            ("inside the VM guest" if outer == "vm" else f"in the batch ({outer})") + ", CAN FD")
+    try:
+        summ = load_json(os.path.join(out, sub, "summary.json"))
+        can = summ["can"]
+        sock = can["plant"]["socket"]
+        ctl = can["controller"].get("rx", {})
+        where = summ["hil"]["where"]
+        ok = (where == "direct" and can.get("fd") is True and can.get("mtu") == 72 and
+              summ["plant"].get("exit_code") == 0 and summ.get("lockstep_on_time") and
+              sock["rx_frames"] > 0 and sock["rx_fd"] == sock["rx_frames"] and
+              ctl.get("FD", -1) == ctl.get("frames", -2) > 0)
+        result(ok, name,
+               f"where {where}, vcan0 MTU {can.get('mtu')}, {summ.get('sim_s')} s simulated, "
+               f"plant exit {summ['plant'].get('exit_code')}, lockstep on time "
+               f"{summ.get('lockstep_on_time')}; drives received {sock['rx_frames']} frames "
+               f"({sock['rx_fd']} FD), controller received {ctl.get('frames')} ({ctl.get('FD')} FD)"
+               f"; BLS distance mean {summ['statistics']['bls_distance_m']['mean']:.3f} m")
+    except (OSError, KeyError, ValueError, TypeError) as e:
+        result(False, name, f"{type(e).__name__}: {e}")
+    db = cantools.database.load_file(dbc_fd, strict=True)
+    check_frames(out, db, run=sub, fd=True,
+                 name="CAN FD: candump.log of the direct run decoded with cantools (holdfast_fd.dbc "
+                 "strict) matches HF_CMD frame for frame, every CRC and Counter right")
+    check_heap(out, run=sub, what="--can vcan0 --can-fd, the direct run")
 
 
 # ---- 3..5 on the faults run --------------------------------------------------------------------
@@ -356,8 +446,10 @@ def main():
     db = cantools.database.load_file(a.dbc, strict=True)
     check_stats(a.out, a.tol)
     check_frames(a.out, db)
+    check_heap(a.out)
     check_faults(a.out, db)
     check_extras(a.out)
+    check_direct_fd(a.out, os.path.join(os.path.dirname(os.path.abspath(a.dbc)), "holdfast_fd.dbc"))
     return 0 if RESULTS and all(RESULTS) else 1
 
 

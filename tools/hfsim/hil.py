@@ -6,7 +6,7 @@ vcan0; elsewhere (no AF_CAN) inside the CAN VM (tools/vm/run), which hands the f
 usage: tools/hil SCENARIO.toml [--duration S] [--out DIR] [--build DIR] [--warmup S] [--window S]
                  [--reply-timeout S] [--plant-args STR] [--controller-args STR]
                  [--kill-controller-at S] [--inject KIND:THRUSTER_ID:AT_S]...
-                 [--where auto|direct|vm] [--no-report] [--quiet]
+                 [--can-fd] [--controller EXE] [--where auto|direct|vm] [--no-report] [--quiet]
        tools/hil --batch BATCH.json --out DIR [--where ...]   (several runs, one VM boot)
 
 Writes to DIR (default out/hil/<scenario>/): candump.log (candump -L, every frame on the bus),
@@ -119,7 +119,7 @@ def candump_counts(path):
     kinds = {"heartbeat": 0, "command": 0, "feedback": 0, "status": 0, "other": 0}
     per_id = {}
     first = last = None
-    n = 0
+    n = n_fd = 0
     try:
         with open(path) as f:
             for line in f:
@@ -127,6 +127,7 @@ def candump_counts(path):
                 if not m:
                     continue
                 n += 1
+                n_fd += "##" in line
                 t = float(m.group(1))
                 first = t if first is None else first
                 last = t
@@ -139,7 +140,7 @@ def candump_counts(path):
     except OSError:
         return {"error": f"no {os.path.basename(path)}"}
     span = (last - first) if n > 1 else 0.0
-    return {"frames": n, "by_kind": kinds, "by_id": dict(sorted(per_id.items())),
+    return {"frames": n, "fd_frames": n_fd, "by_kind": kinds, "by_id": dict(sorted(per_id.items())),
             "span_wall_s": span, "mean_rate_fps": n / span if span > 0 else None}
 
 
@@ -183,7 +184,7 @@ def inner_job(job, plan, where):
             "plant_args": job.get("plant_args", []),
             "controller_args": job.get("controller_args", []),
             "kill_controller_at_s": job.get("kill_controller_at_s"), "inject": inject,
-            "where": where}
+            "can_fd": bool(job.get("can_fd")), "where": where}
 
 
 def finish_job(job, plan, vm_info):
@@ -214,6 +215,8 @@ def finish_job(job, plan, vm_info):
         ctrl_can = {}
     summ["can"] = {
         "iface": res.get("iface", IFACE),
+        "fd": bool(job.get("can_fd")),
+        "mtu": res.get("mtu"),
         "where": vm_info.get("where"),
         "controller": ctrl_can,
         "plant": plant_can,
@@ -250,7 +253,8 @@ def _n(d, *keys):
 def can_report_lines(summ):
     c = summ["can"]
     b = c.get("bus", {})
-    lines = ["## CAN (hardware-in-the-loop over " + str(c.get("iface")) + ", " +
+    lines = ["## CAN (hardware-in-the-loop over " + str(c.get("iface")) +
+             (" with CAN FD frames" if c.get("fd") else "") + ", " +
              {"vm": "inside the CAN VM", "direct": "directly on this kernel's vcan",
               "here": "inside the CAN VM"}.get(c.get("where"), str(c.get("where"))) + ")", ""]
     lines.append(f"- bus (candump.log): {b.get('frames')} frames, by kind {b.get('by_kind')}")
@@ -263,7 +267,8 @@ def can_report_lines(summ):
         lines.append(f"- drive {d.get('index')} ({d.get('name')}): accepted {d.get('accepted')}, "
                      f"refused {d.get('refused')} ({', '.join(f'{k} {v}' for k, v in rr.items())}), "
                      f"lost {d.get('lost')}, watchdog {d.get('watchdog_trips')}, resumed "
-                     f"{d.get('resumes')}, feedback {d.get('feedback_sent')}, status "
+                     f"{d.get('resumes')}, resynced {d.get('resyncs')}, feedback "
+                     f"{d.get('feedback_sent')}, status "
                      f"{d.get('status_sent')}")
     for it in c.get("injected", []):
         lines.append(f"- injected {it['kind']} frame `{it['id']:03X}#{it['data']}` after tick "
@@ -310,6 +315,11 @@ def parse_args(argv):
     ap.add_argument("--inject", type=parse_inject, action="append", default=[],
                     metavar="KIND:THRUSTER_ID:AT_S", help="corrupt (wrong CRC, cansend) or "
                     "replay (the frame just sent) a ThrCmd of that thruster at that time")
+    ap.add_argument("--can-fd", action="store_true",
+                    help="CAN FD frames: vcan0 with MTU 72, --can-fd to both programs")
+    ap.add_argument("--controller", metavar="EXE",
+                    help="the controller program (default BUILD/firmware/app/hf-controller; e.g. "
+                    "BUILD/tests/controller_app/hf-controller-heapcount)")
     ap.add_argument("--where", choices=("auto", "direct", "vm"), default="auto")
     ap.add_argument("--vm-timeout", type=float, default=VM_TIMEOUT_S)
     ap.add_argument("--no-report", action="store_true")
@@ -344,7 +354,8 @@ def main(argv=None):
                  "reply_timeout": a.reply_timeout, "plant_args": shlex.split(a.plant_args),
                  "controller_args": shlex.split(a.controller_args),
                  "kill_controller_at_s": a.kill_controller_at, "inject": a.inject,
-                 "no_report": a.no_report}]
+                 "no_report": a.no_report, "can_fd": a.can_fd,
+                 "controller_exe": a.controller}]
     plans, inner = [], []
     where = a.where
     if where == "auto":
@@ -397,7 +408,8 @@ def main(argv=None):
         summaries.append(s)
         if s.get("error") or s["plant"].get("exit_code") != 0:
             ok = False
-    if summaries:
+    if summaries and not a.quiet:
+        # (matplotlib comes with the report module: slow to import inside the emulated VM)
         from .report import statistics_table
         print(statistics_table(summaries))
         for p in plans:

@@ -235,6 +235,20 @@ def last_sim_time(csv_path):
     return 0.0
 
 
+def set_mtu(iface, mtu):
+    """The interface's MTU: 72 (CANFD_MTU) carries CAN FD frames, 16 (CAN_MTU) classic only.
+    Returns the MTU read back, None when it could not be read."""
+    for cmd in (["ip", "link", "set", iface, "down"], ["ip", "link", "set", iface, "mtu", str(mtu)],
+                ["ip", "link", "set", iface, "up"]):
+        subprocess.run(cmd, capture_output=True, timeout=20)
+    try:
+        out = subprocess.run(["ip", "-j", "link", "show", iface], capture_output=True, text=True,
+                             timeout=20).stdout
+        return json.loads(out)[0].get("mtu")
+    except (OSError, ValueError, IndexError, subprocess.SubprocessError):
+        return None
+
+
 def run_job(job, iface, url):
     """One closed-loop run over CAN; returns the process results (also in procs.json)."""
     final = job["out"]
@@ -252,6 +266,9 @@ def run_job(job, iface, url):
     files = {k: open(os.path.join(out, k), "w") for k in
              ("plant.out", "plant.err", "controller.out", "controller.err", "logger.out",
               "candump.err")}
+    # CAN FD (--can-fd): the interface must carry FD frames; a classic run gets CAN_MTU back
+    res["mtu"] = set_mtu(iface, 72 if job.get("can_fd") else 16)
+    fd_args = ["--can-fd"] if job.get("can_fd") else []
     res["iface_before"] = iface_stats(iface)
     if out != final:
         # the VM runs the host's files through 9p, page by page: a binary rebuilt on the host
@@ -265,7 +282,9 @@ def run_job(job, iface, url):
     # candump: every frame on the bus with its kernel receive timestamp; line-buffered so
     # nothing is lost when it is stopped
     n0 = can_receivers(iface)
-    dump = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", iface],
+    # a large receive buffer (-r: SO_RCVBUFFORCE as root): under a loaded emulation candump
+    # falls behind the bus for a while and would lose frames from its socket queue
+    dump = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", "-r", "8388608", iface],
                             stdout=open(os.path.join(out, "candump.log"), "w"),
                             stderr=files["candump.err"])
     if wait_until(lambda: can_receivers(iface) > n0, dump, 60.0) is None:
@@ -277,7 +296,7 @@ def run_job(job, iface, url):
     if ready != "ready":
         res["error"] = f"recorder did not start: {ready!r}"
     ctrl_cmd = [job["controller"], "--vessel", job["vessel"], "--lcm-url", url, "--quiet",
-                "--lockstep", "--can", iface] + job.get("controller_args", [])
+                "--lockstep", "--can", iface] + fd_args + job.get("controller_args", [])
     res["controller_cmd"] = ctrl_cmd
     ctrl = subprocess.Popen(ctrl_cmd, stdout=files["controller.out"],
                             stderr=files["controller.err"])
@@ -303,7 +322,7 @@ def run_job(job, iface, url):
                  os.path.join(out, "plant.json")]
     if job.get("reply_timeout_s") is not None:
         plant_cmd += ["--reply-timeout", repr(job["reply_timeout_s"])]
-    plant_cmd += job.get("plant_args", [])
+    plant_cmd += fd_args + job.get("plant_args", [])
     res["plant_cmd"] = plant_cmd
     log(f"{job['name']}: {job['duration_s']:.0f} s simulated over {iface}")
     t0 = time.monotonic()
