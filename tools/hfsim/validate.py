@@ -178,10 +178,11 @@ def plan_runs(a):
 _DERATE = {}
 
 
-def no6_margin(build, env, kind="mtest"):
+def no6_margin(build, env, kind="psim"):
     """Capacity ratio of the thrusters left with No.6 failed against the mean environment load
     at the set point (tools/hfsim/capacity.py: wind and current at t = 0 of a 60 s open-loop
-    plant run, the mean drift force over it)."""
+    plant run, the mean drift force over it). The paper-simulation scenario by default: its
+    wind is steady, so t = 0 is the mean (a model-test run's t = 0 includes that gust)."""
     path = scen(kind, env, "no6")
     out = os.path.join("/tmp", f"hf-validate-margin-{os.getpid()}-{env}.csv")
     subprocess.run([os.path.join(build, "plant_sim/app/hf-plant"), "--scenario", path,

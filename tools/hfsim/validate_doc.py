@@ -13,6 +13,15 @@ from . import validate_configs as vc
 from .logs import load_toml
 
 
+def _steady_ratio(by, e, c, fallback=None):
+    """The capacity ratio against the mean load at the set point, from the paper-simulation run
+    of the cell (steady wind: a model-test run's t = 0 load includes that instant's gust)."""
+    r = by.get(f"psim_env{e}_{c}")
+    if r and r.summary:
+        return r.summary["statistics"]["holding"]["capacity_ratio"]
+    return fallback.summary["statistics"]["holding"]["capacity_ratio"] if fallback else None
+
+
 def _rel(doc_path, p):
     return os.path.relpath(p, os.path.dirname(doc_path))
 
@@ -167,7 +176,7 @@ def sections(a, runs, doc_path):
              "printed); `tanker_mtest_yawki_kNm.toml` reads it as 2.0e3 kN m/rad. The worst "
              "single failure leaves the least margin, so it shows the difference (seed 1):\n")
     L.append("| cell | yaw K_I N m/rad | mean yaw deg | BLS radius m | BLS max distance m | "
-             "capacity ratio at the set point | inside 50 m |")
+             "capacity ratio at the set point (mean load) | inside 50 m |")
     L.append("|---|---|---|---|---|---|---|")
     for e in (2, 3):
         for n, lab in ((f"mtest_env{e}_wsf_s1", "2.0e3 (as printed, kN m/rad)"),
@@ -177,7 +186,7 @@ def sections(a, runs, doc_path):
                 st = r.summary["statistics"]
                 L.append(f"| {V.ENV_NAMES[e]} wsf | {lab} | {st['yaw_deg']['mean']:.2f} | "
                          f"{st['bls_radius_m']:.1f} | {st['bls_max_distance_m']:.1f} | "
-                         f"{st['holding']['capacity_ratio']:.3f} | "
+                         f"{_steady_ratio(by, e, 'wsf', r):.3f} | "
                          f"{'yes' if st['inside_watch_circle'] else '**no: drift-off**'} |")
     L.append("")
     yk = [by.get(f"yawki_mtest_env{e}_wsf_s1") for e in (2, 3)]
@@ -188,7 +197,7 @@ def sections(a, runs, doc_path):
                  "lost, the bow keeps only the No.2 tunnel (300 kN, at its limit throughout) "
                  "and the rudder at its 35 deg limit against the beam component of the Env-II "
                  "and Env-III current: the capacity ratio at the set point is "
-                 + ", ".join(f"{r.summary['statistics']['holding']['capacity_ratio']:.3f} "
+                 + ", ".join(f"{_steady_ratio(by, int(r.name.split('_')[2][3:]), 'wsf', r):.3f} "
                              f"({V.ENV_NAMES[int(r.name.split('_')[2][3:])]})" for r in yk)
                  + " (tools/hfsim/capacity.py: at most 1, no margin for any dynamics; below 1 "
                  "it cannot hold even the mean load), and the BLS drifts "
@@ -447,13 +456,31 @@ def _gust_section(a, by):
                  f"{st['cp_sway_m']['std']:.2f} | {st['yaw_deg']['std']:.2f} | "
                  f"{st['bls_radius_m']:.2f} | {st['bls_distance_m']['std']:.2f} |")
     L.append("")
+    r0, r1 = by.get("gust_none_mtest_env1_all_s1"), by.get("mtest_env1_all_s1")
+    change = ""
+    if r0 and r0.summary and r1 and r1.summary:
+        s0, s1 = r0.summary["statistics"], r1.summary["statistics"]
+        change = (f"With the gusts the seed-1 BLS radius grows from {s0['bls_radius_m']:.2f} to "
+                  f"{s1['bls_radius_m']:.2f} m, the distance STD from "
+                  f"{s0['bls_distance_m']['std']:.2f} to {s1['bls_distance_m']['std']:.2f} m, "
+                  f"the surge STD from {s0['cp_surge_m']['std']:.2f} to "
+                  f"{s1['cp_surge_m']['std']:.2f} m and the sway STD from "
+                  f"{s0['cp_sway_m']['std']:.2f} to {s1['cp_sway_m']['std']:.2f} m. ")
+    kp = load_toml(V.ves("tanker_mtest"))["control"]["kp"]
     L.append(f"Basin (Table 4, Env-I): surge STD {V.PAPER_STD[1]['surge'][0]} m, sway STD "
              f"{V.PAPER_STD[1]['sway'][0]} m, yaw STD {V.PAPER_STD[1]['yaw'][0]} deg, BLS "
              f"radius {V.PAPER_RADIUS[(1, 'all')][0]} m, distance STD "
-             f"{V.PAPER_STD[1]['dist'][0]} m. The gusts are the largest effect the plant "
-             "adds; the transverse gust is what gives the collinear Env-I the sway and yaw "
-             "the basin shows (the paper blames the basin's non-uniform, unsteady wind and "
-             "current field for them).\n")
+             f"{V.PAPER_STD[1]['dist'][0]} m. " + change +
+             "The gusts are the largest effect the plant adds and the transverse gust gives "
+             "the collinear Env-I sway and yaw from the wind, but the DP loop rejects most of "
+             "the gust load: the NPD spectrum has most of its energy above the DP bandwidth "
+             "(the surge resonance sqrt(kp / m) = 0.016 rad/s = 0.0026 Hz, the spectrum's "
+             "knee near 0.01 Hz), where the tanker's mass filters it, and the model test's "
+             "integral (T_I 71 s) takes out the slowest part. A quasi-static response to the "
+             f"whole {(a.__dict__.get('gust_loads') or {}).get('x_kN', 60):.0f} kN would be "
+             f"F / kp = {(a.__dict__.get('gust_loads') or {}).get('x_kN', 60) * 1e3 / kp[0]:.1f}"
+             " m; the basin's 4.9 m surge STD needs about four times the load. The Davenport "
+             "spectrum (less energy at the lowest frequencies) moves the tanker less.\n")
     return L
 
 
@@ -528,6 +555,7 @@ def _misses(a):
                  "(quick mode: no conclusions)\n")
         return L + _not_covered()
     L.append("Cells where |ours - test| >= |paper sim - test|:\n")
+    seen_calm = set()
     for e, c, k, ours, ref in a.misses:
         side = "calmer than" if ours[0] < ref[0] else "livelier than"
         why = ""
@@ -536,15 +564,22 @@ def _misses(a):
               if not r_.summary["statistics"]["inside_watch_circle"]]
         if cr:
             why = (f": {len(cr)} of {a.seeds} seeds drift off sideways (capacity ratio "
-                   f"{cr[0].summary['statistics']['holding']['capacity_ratio']:.3f} at the set "
+                   f"{_steady_ratio(by, e, c, cr[0]):.3f} against the mean load at the set "
                    "point with the assumed ratings: No.2 and the rudder at their limits, see "
-                   "\"The model test's yaw K_I\")")
+                   "\"The model test's yaw K_I\"); responsible: the assumed thruster ratings "
+                   "(the paper's figure is lost). It would take more lateral thrust at the bow "
+                   "than No.2's 300 kN, enough for a capacity ratio well above 1, for the cell "
+                   "to hold station \"similar to no failure\" as the basin did")
         elif c == "no6" and d:
             why = (f": the basin drifted off; our thrusters hold the mean load with capacity "
                    f"ratio {d['ratio_no6']:.2f} under the assumed ratings (section above: "
-                   f"below {d['critical_factor']:.2f} of the ratings it drifts off too)")
-        if not cr and ours[0] < ref[0]:
-            why += _calm_why(a, by, e, c)
+                   f"below {d['critical_factor']:.2f} of the ratings it drifts off too); "
+                   "responsible: the assumed thruster ratings; it would take the paper's own "
+                   "(lost) ratings, or a thrust-loss model, to reproduce the drift-off")
+        if not cr and ours[0] < ref[0] and not (c == "no6" and d):
+            why += ("; responsible: as for the radius" if (e, c) in seen_calm else
+                    _calm_why(a, by, e, c))
+            seen_calm.add((e, c))
         L.append(f"- {V.ENV_NAMES[e]} {c}, {k}: ours {ours[0]:.2f} ± {ours[1]:.2f} m, test "
                  f"{ref[0]} m, paper sim {ref[1]} m ({side} the basin){why}")
     L.append("")
@@ -577,11 +612,10 @@ def _misses(a):
              "motion needs.")
     hs = getattr(a, "hs_needed", None)
     if hs:
-        L.append(f"- A sea consistent with the wind (section \"Which Hs\": Hs about "
-                 f"{a.hs_wind_sea:.1f} m for Tp 8.64 s and 21 m/s) would move the tanker as "
-                 f"the paper's simulation shows at Hs {hs['surge']:.1f} m (surge STD) with "
-                 "our QTF; the basin, however, ran the stated sea, so waves are not what our "
-                 "model-test column misses.")
+        L.append(f"- With our QTF a sea of Hs {hs['surge']:.1f} m reproduces the paper "
+                 "simulation's surge STD (section \"Which Hs\"; the wind sea of 21 m/s at Tp "
+                 f"8.64 s has Hs about {a.hs_wind_sea:.1f} m). The basin, however, ran the "
+                 "stated Hs 0.5 m, so waves are not what our model-test column misses.")
     L.append("- What remains is in none of our models: thrust losses (ventilation, "
              "thruster-hull and thruster-thruster interaction, the current's inflow; the "
              "plant's thrust is k n|n| with lag and slew), the basin's position reference and "
@@ -610,6 +644,14 @@ def _calm_why(a, by, e, c):
     except (OSError, KeyError, ValueError):
         return ""
     kp = load_toml(V.ves("tanker_mtest"))["control"]["kp"]
+    cx = cy = float("nan")
+    ps = by.get(f"psim_env{e}_{c}")
+    if ps and ps.summary:
+        try:
+            t0 = V.truth_of(a, ps)
+            cx, cy = abs(t0["X_current_N"][0]) / 1e3, abs(t0["Y_current_N"][0]) / 1e3
+        except (OSError, KeyError, ValueError):
+            pass
     fx = np.std(w["X_wind_N"] + w["X_wave2_N"]) / 1e3
     fy = np.std(w["Y_wind_N"] + w["Y_wave2_N"]) / 1e3
     nx = kp[0] * V.PAPER_STD[e]["surge"][0] / 1e3
@@ -619,10 +661,10 @@ def _calm_why(a, by, e, c):
             f"STDs of {V.PAPER_STD[e]['surge'][0]} / {V.PAPER_STD[e]['sway'][0]} m need about "
             f"Kp x STD = {nx:.0f} / {ny:.0f} kN. The rest is the basin's own field and "
             "thrusters (non-uniform, unsteady fan wind and current, thrust losses and "
-            "transients), none in the plant: it would take an unsteady current (the whole "
-            "current load is 51 kN in surge, so even a 50 % fluctuation adds only about "
-            "50 kN) and thrust-loss factors per thruster and angle in `[plant.*]`, and "
-            "basin data to set them")
+            "transients), none in the plant: it would take an unsteady current (its mean "
+            f"load here is {cx:.0f} / {cy:.0f} kN in surge / sway, so a 20 % speed "
+            f"fluctuation adds about {0.4 * cx:.0f} / {0.4 * cy:.0f} kN) and thrust-loss "
+            "factors per thruster and angle in `[plant.*]`, with basin data to set them")
 
 
 def _not_covered():
