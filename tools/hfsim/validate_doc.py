@@ -625,8 +625,9 @@ def _misses(a):
     ps, ms = by.get("psim_env1_all"), V_mt(by, 1, "all", a.seeds)
     if ps and ps.summary and ms:
         q = V.across(ms, "dist", "std")[0] / max(V.fig(ps, "dist", "std"), 1e-9)
-        L.append(f"- Sensor noise, the 1st-order motion in the measurements and the EKF make our "
-                 f"model-test run's BLS distance STD {q:.1f}x our paper simulation's in Env-I, "
+        L.append(f"- Sensor noise, the 1st-order motion in the measurements, the EKF and the "
+                 f"gusts make our model-test run's BLS distance STD {q:.1f}x our paper "
+                 "simulation's in Env-I, "
                  "the same direction as the paper's two columns, but not enough to close the "
                  "gap to the basin.")
     L.append("")
