@@ -8,6 +8,9 @@ usage: tools/hil SCENARIO.toml [--duration S] [--out DIR] [--build DIR] [--warmu
                  [--kill-controller-at S] [--inject KIND:THRUSTER_ID:AT_S]...
                  [--can-fd] [--controller EXE] [--where auto|direct|vm] [--no-report] [--quiet]
        tools/hil --batch BATCH.json --out DIR [--where ...]   (several runs, one VM boot)
+       tools/hil ... --prepare; tools/hil --run-batch DIR/hil-batch.json --where W;
+       tools/hil --finish DIR   (the three steps apart: plan, run where the CAN interface is,
+                                 summarise; the middle one imports no numpy, for the VM)
 
 Writes to DIR (default out/hil/<scenario>/): candump.log (candump -L, every frame on the bus),
 lcm.log (hfsim.recorder), truth.csv, plant.json (hf-plant --summary-json), summary.json
@@ -25,11 +28,21 @@ import subprocess
 import sys
 import time
 
-from . import run as simrun
-
-ROOT = simrun.ROOT
-URL = simrun.URL
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 IFACE = "vcan0"
+# as tools/hfsim/run.py (which imports numpy: not imported by --run-batch, for the VM's sake)
+NETNS_SETUP = "ip link set lo up && ip link set lo multicast on && ip route add 239.0.0.0/8 dev lo"
+
+
+class _LazyRun:
+    """tools/hfsim/run.py, imported on first use."""
+
+    def __getattr__(self, name):
+        from . import run
+        return getattr(run, name)
+
+
+simrun = _LazyRun()
 DEFAULT_REPLY_TIMEOUT_S = 30.0  # wall clock; the emulated machine is slow and shared
 VM_TIMEOUT_S = 7200
 
@@ -62,7 +75,7 @@ def run_batch_inner(batch_path, root_out, where, quiet, vm_timeout_s):
     if where == "here":
         rc = subprocess.run(inner, env=env).returncode
     elif where == "direct":
-        setup = (simrun.NETNS_SETUP + f" && ip link add dev {IFACE} type vcan && "
+        setup = (NETNS_SETUP + f" && ip link add dev {IFACE} type vcan && "
                  f"ip link set up {IFACE} && exec " + " ".join(map(shlex.quote, inner)))
         rc = subprocess.run(["unshare", "-n", "sh", "-c", setup], env=env).returncode
     else:
@@ -297,6 +310,13 @@ def parse_inject(s):
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog="tools/hil", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", nargs="?", metavar="SCENARIO.toml")
+    ap.add_argument("--prepare", action="store_true",
+                    help="write OUT/hil-batch.json and OUT/hil-jobs.json, run nothing")
+    ap.add_argument("--run-batch", metavar="HIL_BATCH.json",
+                    help="only run a prepared batch (--where direct|vm|here), write "
+                    "hil-where.json beside it")
+    ap.add_argument("--finish", metavar="DIR",
+                    help="only make summary.json (and the report) of a batch run in DIR")
     ap.add_argument("--batch", help="a JSON list of runs (keys as the options below) run in one "
                     "VM boot; each run's out is relative to --out")
     ap.add_argument("--duration", type=float)
@@ -325,6 +345,8 @@ def parse_args(argv):
     ap.add_argument("--no-report", action="store_true")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
+    if a.run_batch or a.finish:
+        return a
     if bool(a.scenario) == bool(a.batch):
         ap.error("give one SCENARIO.toml or --batch BATCH.json")
     if a.batch and not a.out:
@@ -338,6 +360,22 @@ def parse_args(argv):
 
 def main(argv=None):
     a = parse_args(sys.argv[1:] if argv is None else argv)
+    if a.run_batch:
+        where = {"auto": "direct"}.get(a.where, a.where)
+        root_out = os.path.dirname(os.path.abspath(a.run_batch))
+        rc, vm_info = run_batch_inner(os.path.abspath(a.run_batch), root_out, where, a.quiet,
+                                      a.vm_timeout)
+        with open(os.path.join(root_out, "hil-where.json"), "w") as f:
+            json.dump(vm_info, f, indent=1)
+        return rc
+    if a.finish:
+        root_out = os.path.abspath(a.finish)
+        with open(os.path.join(root_out, "hil-jobs.json")) as f:
+            jobs = json.load(f)
+        with open(os.path.join(root_out, "hil-where.json")) as f:
+            vm_info = json.load(f)
+        plans = [None if j.get("extra_cmd") else make_plan(j) for j in jobs]
+        return finish_all(a, jobs, plans, vm_info["rc"] == 0, vm_info)
     if a.batch:
         with open(a.batch) as f:
             jobs = json.load(f)
@@ -391,7 +429,11 @@ def main(argv=None):
                     os.remove(os.path.join(p.out, fn))
     batch_path = os.path.join(root_out, "hil-batch.json")
     with open(batch_path, "w") as f:
-        json.dump({"iface": IFACE, "lcm_url": URL, "jobs": inner}, f, indent=1)
+        json.dump({"iface": IFACE, "lcm_url": simrun.URL, "jobs": inner}, f, indent=1)
+    if a.prepare:
+        with open(os.path.join(root_out, "hil-jobs.json"), "w") as f:
+            json.dump(jobs, f, indent=1)
+        return 0
     if not a.quiet:
         print(f"tools/hil: {len(inner)} run(s) over {IFACE}, "
               f"{'in the CAN VM' if where == 'vm' else 'directly (vcan)' if where == 'direct' else 'here'}",
@@ -399,7 +441,11 @@ def main(argv=None):
     rc, vm_info = run_batch_inner(batch_path, root_out, where, a.quiet, a.vm_timeout)
     with open(os.path.join(root_out, "hil-where.json"), "w") as f:
         json.dump(vm_info, f, indent=1)
-    ok = rc == 0
+    return finish_all(a, jobs, plans, rc == 0, vm_info)
+
+
+def finish_all(a, jobs, plans, ok, vm_info):
+    """summary.json and the report of every run of the batch; 0 when all went well."""
     summaries = []
     for j, p in zip(jobs, plans):
         if p is None:
