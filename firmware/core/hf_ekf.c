@@ -333,15 +333,16 @@ static void predict(hf_ekf_t *self, const hf_real_t tau[HF_DOF])
     }
 }
 
-/// Inverse of a symmetric 3 x 3 matrix; false if it is not positive definite (or not finite).
-static bool inv3_spd(hf_real_t s[3][3], hf_real_t inv[3][3])
+/// Inverse of a symmetric 3 x 3 matrix; false if it is not positive definite with a
+/// determinant above det_min (or not finite).
+static bool inv3_spd(hf_real_t s[3][3], hf_real_t det_min, hf_real_t inv[3][3])
 {
     const hf_real_t c00 = s[1][1] * s[2][2] - s[1][2] * s[2][1];
     const hf_real_t c01 = s[1][2] * s[2][0] - s[1][0] * s[2][2];
     const hf_real_t c02 = s[1][0] * s[2][1] - s[1][1] * s[2][0];
     const hf_real_t det = s[0][0] * c00 + s[0][1] * c01 + s[0][2] * c02;
     if (!(s[0][0] > HF_R(0.0)) || !(s[0][0] * s[1][1] - s[0][1] * s[1][0] > HF_R(0.0)) ||
-        !(det > HF_R(0.0)) || !hf_isfinite(det)) {
+        !(det > det_min) || !hf_isfinite(det)) {
         return false;
     }
     const hf_real_t id = HF_R(1.0) / det;
@@ -405,7 +406,11 @@ static hf_ekf_meas_t update(hf_ekf_t *self, const hf_real_t z[HF_EKF_M], hf_real
         }
         s[j][j] += self->r_diag[j];
     }
-    if (!inv3_spd(s, si)) {
+    /* S = H P H^T + R with P positive semi-definite has det(S) >= det(R) (and S_jj >= R_jj
+     * below): a determinant under half of det(R) cannot happen with a healthy P (R > 0), and is
+     * treated as a broken covariance. The bound also keeps S^-1 within 2 / det(R) times its
+     * cofactors, which is what lets Frama-C EVA bound the gain (docs/eva.md). */
+    if (!inv3_spd(s, HF_R(0.5) * self->r_diag[0] * self->r_diag[1] * self->r_diag[2], si)) {
         /* Cannot happen with a healthy P (R > 0); treat as a broken covariance. */
         self->n_cov_reset++;
         reset_covariance(self);
@@ -468,8 +473,8 @@ static hf_ekf_meas_t update_pos(hf_ekf_t *self, const hf_real_t z[2], hf_real_t 
     }
     const hf_real_t det = s[0][0] * s[1][1] - s[0][1] * s[1][0];
     *nis = HF_R(0.0);
-    if (!(det > HF_R(0.0)) || !hf_isfinite(det)) {
-        self->n_cov_reset++;
+    if (!(det > HF_R(0.5) * self->r_diag[0] * self->r_diag[1]) || !hf_isfinite(det)) {
+        self->n_cov_reset++; /* as in update: det(S) >= det(R) with a healthy P */
         reset_covariance(self);
         return HF_EKF_MEAS_GATED;
     }
@@ -513,7 +518,8 @@ static bool scalar_update(hf_ekf_t *self, unsigned i, unsigned k, hf_real_t z, h
         self->fp[q][0] = self->p[q][i] + (k < HF_EKF_N ? self->p[q][k] : HF_R(0.0));
     }
     const hf_real_t sv = self->fp[i][0] + (k < HF_EKF_N ? self->fp[k][0] : HF_R(0.0)) + r;
-    if (!(sv > HF_R(0.0)) || !(innov * innov <= self->cfg.gate_chi2 * sv)) {
+    /* S >= r with a healthy P (as in update); below r / 2 the covariance is broken. */
+    if (!(sv > HF_R(0.5) * r) || !(innov * innov <= self->cfg.gate_chi2 * sv)) {
         self->n_aux_gated++;
         return false;
     }
@@ -565,19 +571,21 @@ static void update_aux(hf_ekf_t *self, const hf_ekf_aux_t *a)
 /// reset; this is a guard against float round-off, not part of the filter.
 static void guard(hf_ekf_t *self)
 {
-    bool ok = true;
+    /* The first failing entry resets (the same outcome as testing them all). Written as a
+     * return from the loop, unrolled, so that Frama-C EVA (docs/eva.md) sees every p[i][i] > 0
+     * and finite, and every x[i] finite, after it. */
+    /*@ loop unroll HF_EKF_N; */
     for (unsigned i = 0; i < HF_EKF_N; ++i) {
-        ok = ok && hf_isfinite(self->x[i]) && self->p[i][i] > HF_R(0.0) &&
-             hf_isfinite(self->p[i][i]);
-    }
-    if (!ok) {
-        self->n_cov_reset++;
-        for (unsigned i = 0; i < HF_EKF_N; ++i) {
-            if (!hf_isfinite(self->x[i])) {
-                self->x[i] = HF_R(0.0);
+        if (!(hf_isfinite(self->x[i]) && self->p[i][i] > HF_R(0.0) && hf_isfinite(self->p[i][i]))) {
+            self->n_cov_reset++;
+            for (unsigned k = 0; k < HF_EKF_N; ++k) {
+                if (!hf_isfinite(self->x[k])) {
+                    self->x[k] = HF_R(0.0);
+                }
             }
+            reset_covariance(self);
+            return;
         }
-        reset_covariance(self);
     }
 }
 

@@ -26,6 +26,13 @@ hf_status_t hf_chol3_factor(const hf_mat3_t *a, hf_real_t tol_rel, hf_mat3_t *l)
                 s -= l->m[i][k] * l->m[j][k];
             }
             l->m[i][j] = s / ljj;
+            /* a_ii = sum_k l_ik^2 for a positive definite a: an entry with l_ij^2 > a_ii makes
+             * the pivot of row i negative, so a is not positive definite. Returned here (the
+             * outcome the pivot test of row i would give, tol >= 0), this also bounds every
+             * |l_ij| by sqrt(a_ii) for Frama-C EVA (docs/eva.md). The negated test catches NaN. */
+            if (!(hf_fabs(l->m[i][j]) <= hf_sqrt(hf_max(a->m[i][i], HF_R(0.0))))) {
+                return HF_E_SINGULAR;
+            }
         }
         for (uint32_t i = 0; i < j; ++i) {
             l->m[i][j] = HF_R(0.0);
@@ -159,7 +166,11 @@ uint32_t hf_sym3_pinv(const hf_mat3_t *a, hf_real_t tol_rel, hf_mat3_t *pinv)
         }
     }
     hf_sym3_eig(a, w, &v);
-    if (!(w[0] > HF_R(0.0))) {
+    /* The largest eigenvalue is at least the largest diagonal entry (a Rayleigh quotient; each
+     * Jacobi rotation only raises the larger of its two diagonal entries), so below half of it
+     * the decomposition failed. The test also bounds 1 / w[k] below for Frama-C EVA. */
+    const hf_real_t dmax = hf_max(hf_max(a->m[0][0], a->m[1][1]), a->m[2][2]);
+    if (!(w[0] > HF_R(0.0)) || !(w[0] >= HF_R(0.5) * dmax)) {
         return 0;
     }
     uint32_t rank = 0;

@@ -21,7 +21,7 @@ typedef struct {
 
 /// Cholesky factor a = L L^T of a symmetric 3x3 matrix (only the lower triangle is read).
 /// Returns HF_E_SINGULAR when a pivot is <= tol_rel * max(diag(a)) or non-finite (l is then
-/// unusable), HF_OK otherwise. Cost: 3 sqrt, ~15 flops.
+/// unusable), HF_OK otherwise. tol_rel >= 0. Cost: 3 sqrt, ~15 flops.
 hf_status_t hf_chol3_factor(const hf_mat3_t *a, hf_real_t tol_rel, hf_mat3_t *l);
 
 /// Solve L L^T x = b with a factor from hf_chol3_factor. x may alias b. Cost ~18 flops.

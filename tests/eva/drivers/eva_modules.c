@@ -34,6 +34,7 @@ static hf_alloc_output_t g_aout;
 int64_t g_i64[8];
 double g_f64[4];
 
+/* eva-options eva_hf_ekf_step: -eva-split-return auto */
 void eva_hf_ekf_step(void)
 {
     const hf_vessel_t *v = EVA_BOOL() ? &eva_tanker : &eva_rov;
@@ -219,23 +220,19 @@ void eva_hf_cfgmat(void)
     cfgmat_run(&eva_rov);
 }
 
+/* eva-options eva_hf_linalg: -eva-split-return auto */
 void eva_hf_linalg(void)
 {
     hf_mat3_t a, l, inv, vv, pinv;
-    /* a symmetric positive semi-definite matrix from any B: A = B B^T */
-    hf_real_t b[3][3];
+    /* any symmetric matrix with its diagonal in [1e-6, 1e6] and its other entries in
+     * [-1e6, 1e6] (positive definite or not) */
     /*@ loop unroll 64; */ /* the driver fills every element (Eva sees them all) */
     for (unsigned i = 0; i < 3U; ++i) {
+        a.m[i][i] = EVA_REAL(1e-6, 1e6);
         /*@ loop unroll 64; */ /* the driver fills every element (Eva sees them all) */
-        for (unsigned j = 0; j < 3U; ++j) {
-            b[i][j] = EVA_REAL(-1e3, 1e3);
-        }
-    }
-    /*@ loop unroll 64; */ /* the driver fills every element (Eva sees them all) */
-    for (unsigned i = 0; i < 3U; ++i) {
-        /*@ loop unroll 64; */ /* the driver fills every element (Eva sees them all) */
-        for (unsigned j = 0; j < 3U; ++j) {
-            a.m[i][j] = b[i][0] * b[j][0] + b[i][1] * b[j][1] + b[i][2] * b[j][2];
+        for (unsigned j = 0; j < i; ++j) {
+            a.m[i][j] = EVA_REAL(-1e6, 1e6);
+            a.m[j][i] = a.m[i][j];
         }
     }
     hf_real_t x[HF_DOF] = {EVA_REAL(-1e6, 1e6), EVA_REAL(-1e6, 1e6), EVA_REAL(-1e6, 1e6)},
