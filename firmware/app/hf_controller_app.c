@@ -691,7 +691,8 @@ static void thruster_faults(hf_ctlapp_t *a)
     a->count.thr_faults += a->tf.n_detected - before;
 }
 
-/// A stuck azimuth (its only fault STUCK_ANGLE) stays in use at the angle its drive reports:
+/// A stuck azimuth (its only fault STUCK_ANGLE, found from the feedback or announced by the drive
+/// as FAULT_ANGLE_STUCK) stays in use at the angle its drive reports:
 /// the core allocates its thrust along that angle only (hf_controller_set_fixed_angle), updated
 /// when the reported angle moves by more than HF_CTLAPP_FIXED_ANGLE_MOVE_RAD. Returns the
 /// thrusters so used (ready although faulty). A further fault, a reported angle the drive
@@ -702,7 +703,16 @@ static hf_mask_t fixed_angles(hf_ctlapp_t *a)
     if (!a->tf.configured || !a->core_ok) {
         return 0;
     }
-    const hf_mask_t want = a->tf.stuck_only;
+    hf_mask_t want = a->tf.stuck_only;
+    for (uint32_t i = 0; a->have_fb && i < a->vessel.n_thrusters && i < HF_MAX_THRUSTERS; ++i) {
+        /* announced by the drive (FAULT_ANGLE_STUCK), with no other fault found or latched:
+         * used at its angle at once, and freed when the drive no longer says so */
+        const bool announced =
+            (a->fb.fault_flags[i] & HOLDFAST_THRUSTER_FEEDBACK_T_FAULT_ANGLE_STUCK) != 0;
+        if (announced && (a->tf.fault[i] & (uint8_t)~HF_THRFAULT_STUCK_ANGLE) == 0U) {
+            want |= (hf_mask_t)1U << i;
+        }
+    }
     for (uint32_t i = 0; i < a->vessel.n_thrusters && i < HF_MAX_THRUSTERS; ++i) {
         const hf_mask_t bit = (hf_mask_t)1U << i;
         const hf_thruster_cfg_t *t = &a->vessel.thr[i];

@@ -1210,6 +1210,57 @@ static void test_ctlapp__mission_kept_across_a_restart_with_a_validity_check(voi
     assert_int_equal(rmdir(dir), 0);
 }
 
+/// A drive that announces FAULT_ANGLE_STUCK: its azimuth is used at the reported angle from the
+/// next tick (no detection time), within its rating; freed when the drive no longer says so.
+static void test_ctlapp__announced_stuck_angle_is_used_at_once_and_freed_when_cleared(void **state)
+{
+    (void)state;
+    assert_int_equal(hf_ctlapp_init(&g_app, &g_tanker, 0.5), HF_OK);
+    rx(HF_BRIDGE_RX_SETPOINT, tm_setpoint(g_buf, HOLDFAST_SETPOINT_T_MODE_DP, 0.0, 8.0, PI, NAN));
+    int32_t flags[HF_MAX_THRUSTERS] = {0};
+    holdfast_thruster_feedback_t f;
+    const int no4 = 3;
+    const double stuck = 1.2;
+    double max_thrust = 0.0;
+    for (int64_t k = 0; k < 120; ++k) {
+        const bool on = k >= 20 && k < 80;
+        memset(&f, 0, sizeof f);
+        f.n_thrusters = (int32_t)g_tanker.n_thrusters;
+        for (int i = 0; i < f.n_thrusters; ++i) {
+            f.rpm[i] = g_cmd.rpm[i];
+            f.thrust_N[i] = g_cmd.thrust_N[i];
+            f.angle_rad[i] = g_cmd.angle_rad[i];
+            flags[i] = 0;
+        }
+        if (on) {
+            f.angle_rad[no4] = stuck;
+            flags[no4] = HOLDFAST_THRUSTER_FEEDBACK_T_FAULT_ANGLE_STUCK;
+        }
+        for (int i = 0; i < f.n_thrusters; ++i) {
+            f.fault_flags[i] = flags[i];
+        }
+        rx(HF_BRIDGE_RX_FEEDBACK, holdfast_thruster_feedback_t_encode(g_buf, 0, TM_BUF, &f));
+        meas_tick(k, 120.0, 0.0, PI);
+        assert_command_within_ratings();
+        if (k == 20) {
+            assert_true(g_app.fixed_mask == (hf_mask_t)(1U << no4)); /* in this very tick */
+        }
+        if (on) {
+            assert_true((g_cmd.enabled_mask & (1 << no4)) != 0);
+            assert_true(fabs(g_cmd.angle_rad[no4] - stuck) < 1e-12);
+            max_thrust = fmax(max_thrust, fabs(g_cmd.thrust_N[no4]));
+        }
+        if (k == 80) {
+            assert_true(g_app.fixed_mask == 0U);
+        }
+    }
+    print_message("announced stuck angle: No.4 used at %.2f rad at once, up to %.0f kN; freed "
+                  "when the announcement cleared\n",
+                  stuck, max_thrust * 1e-3);
+    assert_true(max_thrust > 1e3);
+    assert_int_equal(g_app.count.thr_faults, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1229,6 +1280,7 @@ int main(void)
             test_ctlapp__slow_compass_freeze_without_a_gyro_caught_and_healthy_compasses_quiet),
         cmocka_unit_test(test_ctlapp__thruster_faults_found_from_feedback_and_reallocated),
         cmocka_unit_test(test_ctlapp__mission_kept_across_a_restart_with_a_validity_check),
+        cmocka_unit_test(test_ctlapp__announced_stuck_angle_is_used_at_once_and_freed_when_cleared),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }
