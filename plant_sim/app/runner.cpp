@@ -92,6 +92,9 @@ hfplant::Environment plant_env(const Scenario &sc)
     e.current_from_rad = sc.env.current.from_rad;
     e.wind_speed_m_s = sc.env.wind.speed_m_s;
     e.wind_from_rad = sc.env.wind.from_rad;
+    e.wind_gust.spectrum = hfplant::gust_spectrum_from_name(sc.env.wind.gust_spectrum);
+    e.wind_gust.transverse_ratio = sc.env.wind.gust_transverse_ratio;
+    e.wind_gust.components = sc.env.wind.gust_components;
     e.hs_m = sc.env.waves.hs_m;
     e.tp_s = sc.env.waves.tp_s;
     e.gamma = sc.env.waves.gamma;

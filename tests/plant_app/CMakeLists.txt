@@ -43,7 +43,7 @@ set_tests_properties(test_lcm_types__python_round_trip PROPERTIES
 
 # hf-plant end to end (needs the executable, i.e. the physics library).
 if(TARGET hf-plant)
-  foreach(case cli bad_scenario open_loop realtime realtime_closed_loop lockstep timeout)
+  foreach(case cli bad_scenario open_loop wind_gust realtime realtime_closed_loop lockstep timeout)
     add_test(NAME test_plant_app__${case}
              COMMAND ${HF_TEST_PY} ${here}/test_plant_app.py $<TARGET_FILE:hf-plant> ${case})
     set_tests_properties(test_plant_app__${case} PROPERTIES

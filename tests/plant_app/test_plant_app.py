@@ -4,6 +4,7 @@
   cli           unknown flags and bad values are refused (exit 2), --help works
   bad_scenario  a bad scenario file is refused with file:line: field (exit 1)
   open_loop     --open-loop --lockstep writes the documented CSV; physics invariants hold
+  wind_gust     the scenario's gust keys reach the plant (a gusting wind load; steady without)
   realtime      without --lockstep a run is paced by the wall clock (never ahead of it)
   realtime_closed_loop  the same controller in real time: pacing, missed and late counts
   lockstep      lockstep over UDP multicast in a private network namespace against
@@ -186,6 +187,41 @@ def case_open_loop(plant, ck):
     ck(summary_numbers(p.stdout).get("faults_applied") == 1, "summary: 1 fault applied")
 
 
+def case_wind_gust(plant, ck):
+    """The scenario's gust keys reach the plant: with gust_spectrum = "npd" the wind load varies
+    (about 2 I F, tens of kN on the tanker), with the default it is steady; same mean wind."""
+    with open(os.path.join(ROOT, "config/scenarios/tanker_env1_all.toml")) as f:
+        text = f.read().replace("../vessels/", os.path.join(ROOT, "config/vessels/"))
+    gust = text.replace("[environment.wind]\n", "[environment.wind]\ngust_spectrum = \"npd\"\n"
+                        "gust_transverse_ratio = 0.8\n")
+    ck(gust != text, "scenario has an [environment.wind] table to add the gust to")
+    stds = {}
+    with tempfile.TemporaryDirectory() as d:
+        for name, body in (("steady", text), ("npd", gust)):
+            sc = os.path.join(d, name + ".toml")
+            with open(sc, "w") as f:
+                f.write(body)
+            out = os.path.join(d, name + ".csv")
+            p = run([plant, "--scenario", sc, "--open-loop", "--lockstep", "--lcm-url", "memq://",
+                     "--duration", "900", "--csv", out])
+            ck(p.returncode == 0, f"{name}: exit 0")
+            header, rows = read_csv(out)
+            col = {c: i for i, c in enumerate(header)}
+            # 900 s: long enough for the NPD spectrum's minutes-long gusts; the freely
+            # drifting vessel's own speed changes the apparent wind a little in both runs
+            for q in ("X_wind_N", "Y_wind_N"):
+                v = [r[col[q]] for r in rows]
+                m = sum(v) / len(v)
+                stds[(name, q)] = (m, math.sqrt(sum((x - m) ** 2 for x in v) / len(v)))
+    (ms, ss), (mg, sg) = stds[("steady", "X_wind_N")], stds[("npd", "X_wind_N")]
+    print(f"  X_wind_N mean/std steady {ms:.0f}/{ss:.0f} N, npd {mg:.0f}/{sg:.0f} N")
+    ck(sg > 10e3, f"npd: surge wind load varies, std {sg:.0f} N > 10 kN")
+    ck(sg > 5.0 * ss, f"npd std {sg:.0f} N > 5x the steady run's {ss:.0f} N")
+    ck(abs(mg - ms) < 0.25 * abs(ms), f"same mean wind load within 25 %: {mg:.0f} vs {ms:.0f} N")
+    ysg, yss = stds[("npd", "Y_wind_N")][1], stds[("steady", "Y_wind_N")][1]
+    ck(ysg > 5.0 * max(yss, 1.0), f"transverse gust: sway wind load std {ysg:.0f} vs {yss:.0f} N")
+
+
 def case_realtime(plant, ck):
     sc = os.path.join(HERE, "data/open_loop_main.toml")
     p = run([plant, "--scenario", sc, "--open-loop", "--duration", "1.5", "--lcm-url", "memq://"])
@@ -327,7 +363,7 @@ def main(argv):
     plant, case = argv[1], argv[2]
     ck = Check()
     cases = {"cli": case_cli, "bad_scenario": case_bad_scenario, "open_loop": case_open_loop,
-             "realtime": case_realtime}
+             "realtime": case_realtime, "wind_gust": case_wind_gust}
     if case in cases:
         cases[case](plant, ck)
     elif case == "lockstep":
