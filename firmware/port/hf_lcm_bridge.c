@@ -328,8 +328,12 @@ const char *hf_lcm_bridge_url(const char *cli_url)
 
 static void rx_stub(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
-    (void)channel;
     const hf_bridge_sub_ctx_t *c = (const hf_bridge_sub_ctx_t *)user;
+    /* LCM subscribes by an anchored regex, which also matches the name with a trailing newline:
+     * only the exact channel name is delivered. */
+    if (channel == NULL || strcmp(channel, k_rx_channel[c->chan]) != 0) {
+        return;
+    }
     c->bridge->rx(c->bridge->user, c->chan, rbuf->data, rbuf->data_size);
 }
 

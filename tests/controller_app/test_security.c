@@ -116,9 +116,8 @@ static void test_security__only_the_four_named_channels_reach_the_controller(voi
         assert_int_equal(g_rx[c], 1);
     }
     /* LCM matches a subscription as the anchored regex ^NAME$, and a POSIX $ also matches
-     * before a final newline: "HF_MEAS\n" is delivered as HF_MEAS (docs/security.md). It
-     * reaches the HF_MEAS handler only, with that channel's checks: no other channel's data
-     * gets in, and a peer could publish on HF_MEAS itself anyway. */
+     * before a final newline: LCM hands "HF_MEAS\n" to the HF_MEAS subscription. The bridge
+     * compares the name exactly and drops it (docs/security.md). */
     memset(g_rx, 0, sizeof g_rx);
     g_rx_total = 0;
     for (int rep = 0; rep < 10; ++rep) {
@@ -128,10 +127,9 @@ static void test_security__only_the_four_named_channels_reach_the_controller(voi
     while (lcm_handle_timeout(b.lcm, 0) > 0) {
     }
     print_message("a name with a final newline: %u of 10 delivered as HF_MEAS, %u of 10 as "
-                  "HF_SETPOINT, nothing elsewhere\n",
-                  g_rx[HF_BRIDGE_RX_MEAS], g_rx[HF_BRIDGE_RX_SETPOINT]);
-    assert_true(g_rx[HF_BRIDGE_RX_MEAS] <= 10U && g_rx[HF_BRIDGE_RX_SETPOINT] <= 10U);
-    assert_int_equal(g_rx[HF_BRIDGE_RX_FEEDBACK] + g_rx[HF_BRIDGE_RX_WAYPOINTS], 0);
+                  "HF_SETPOINT, %u in all\n",
+                  g_rx[HF_BRIDGE_RX_MEAS], g_rx[HF_BRIDGE_RX_SETPOINT], g_rx_total);
+    assert_int_equal(g_rx_total, 0);
     hf_lcm_bridge_close(&b);
 }
 
