@@ -20,7 +20,8 @@ static_assert(static_cast<int>(FaultAction::Fail) == FI::ACTION_FAIL &&
                   static_cast<int>(FaultAction::Derate) == FI::ACTION_DERATE &&
                   static_cast<int>(FaultAction::SensorDropout) == FI::ACTION_SENSOR_DROPOUT &&
                   static_cast<int>(FaultAction::StuckCommand) == FI::ACTION_STUCK_COMMAND &&
-                  static_cast<int>(FaultAction::FeedbackLost) == FI::ACTION_FEEDBACK_LOST,
+                  static_cast<int>(FaultAction::FeedbackLost) == FI::ACTION_FEEDBACK_LOST &&
+                  static_cast<int>(FaultAction::SensorFreeze) == FI::ACTION_SENSOR_FREEZE,
               "FaultAction != fault_injection_t ACTION_*");
 static_assert(static_cast<int>(Sensor::Pos) == FI::SENSOR_POS &&
                   static_cast<int>(Sensor::Heading) == FI::SENSOR_HEADING &&
@@ -93,7 +94,16 @@ void FaultSchedule::apply(const Fault &f, double t, hfplant::Plant &plant)
     const bool sensor = f.sensor != Sensor::None;
     std::string what;
     if (sensor) {
-        plant.set_sensor_dropout(plant_channel(f.sensor), f.action == FaultAction::SensorDropout);
+        // dropout and freeze are independent; recover clears both
+        const hfplant::SensorChannel ch = plant_channel(f.sensor);
+        if (f.action == FaultAction::SensorFreeze) {
+            plant.set_sensor_freeze(ch, true);
+        } else {
+            plant.set_sensor_dropout(ch, f.action == FaultAction::SensorDropout);
+            if (f.action == FaultAction::Recover) {
+                plant.set_sensor_freeze(ch, false);
+            }
+        }
         what = "sensor " + std::to_string(static_cast<int>(f.sensor));
     } else {
         for (size_t i = 0; i < n_; ++i) {
@@ -133,13 +143,14 @@ void FaultSchedule::add_from_lcm(const holdfast::fault_injection_t &m)
     // int8_t is a number here (an ACTION_* code), not a character
     const int a = m.action; // NOLINT(bugprone-signed-char-misuse,cert-str34-c)
     const bool action_ok = a >= static_cast<int>(FaultAction::Fail) &&
-                           a <= static_cast<int>(FaultAction::FeedbackLost);
-    // sensor actions (dropout, or recover of a sensor) name a sensor; thruster actions none
+                           a <= static_cast<int>(FaultAction::SensorFreeze);
+    // sensor actions (dropout, freeze, or recover of a sensor) name a sensor; thruster actions
+    // none
     const bool sensor_in_range = m.sensor >= FI::SENSOR_NONE && m.sensor <= FI::SENSOR_WIND;
     const bool sensor_ok =
-        sensor_in_range &&
-        (a == FI::ACTION_SENSOR_DROPOUT ? m.sensor != FI::SENSOR_NONE
-                                        : a == FI::ACTION_RECOVER || m.sensor == FI::SENSOR_NONE);
+        sensor_in_range && (a == FI::ACTION_SENSOR_DROPOUT || a == FI::ACTION_SENSOR_FREEZE
+                                ? m.sensor != FI::SENSOR_NONE
+                                : a == FI::ACTION_RECOVER || m.sensor == FI::SENSOR_NONE);
     f.action = static_cast<FaultAction>(action_ok ? a : 1);
     const uint32_t all = n_ >= 32 ? 0xffffffffu : ((1u << n_) - 1u);
     if (f.sensor == Sensor::None) {

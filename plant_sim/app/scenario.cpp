@@ -73,6 +73,7 @@ constexpr std::pair<const char *, FaultAction> kActionNames[] = {
     {"sensor_dropout", FaultAction::SensorDropout},
     {"stuck_command", FaultAction::StuckCommand},
     {"feedback_lost", FaultAction::FeedbackLost},
+    {"sensor_freeze", FaultAction::SensorFreeze},
 };
 
 bool parse_action(const std::string &s, FaultAction &a)
@@ -116,7 +117,7 @@ void read_failure(const TableReader &t, const Scenario &sc, Fault &f)
     const std::string action = t.str("action");
     if (!parse_action(action, f.action)) {
         t.fail("action", "must be one of fail, recover, stick_angle, derate, stuck_command, "
-                         "feedback_lost, sensor_dropout; got \"" +
+                         "feedback_lost, sensor_dropout, sensor_freeze; got \"" +
                              action + "\"");
     }
     if (f.action == FaultAction::StickAngle) {
@@ -135,13 +136,14 @@ void read_failure(const TableReader &t, const Scenario &sc, Fault &f)
     const bool by_ids = t.has("thrusters");
     const bool by_group = t.has("power_group");
     const bool sensor_action = f.action == FaultAction::SensorDropout ||
+                               f.action == FaultAction::SensorFreeze ||
                                (f.action == FaultAction::Recover && f.sensor != Sensor::None);
     if (sensor_action) {
         if (f.sensor == Sensor::None || by_ids || by_group) {
             t.fail(nullptr, "a sensor action needs 'sensor' and no 'thrusters' or 'power_group'");
         }
     } else if (f.sensor != Sensor::None) {
-        t.fail("sensor", "only for action sensor_dropout or recover");
+        t.fail("sensor", "only for action sensor_dropout, sensor_freeze or recover");
     } else if (by_ids == by_group) {
         t.fail(nullptr, "give exactly one of 'thrusters' (ids) or 'power_group'");
     } else if (by_ids) {

@@ -71,7 +71,8 @@ enum class FaultAction : int8_t {
     Derate = 4,        ///< thrust limited to `value` (0..1) of the rating
     SensorDropout = 5, ///< sensor channel `sensor` lost
     StuckCommand = 6,  ///< drive keeps its last command
-    FeedbackLost = 7   ///< drive feedback frozen
+    FeedbackLost = 7,  ///< drive feedback frozen
+    SensorFreeze = 8   ///< sensor channel `sensor` repeats its last value, valid, no noise
 };
 
 /// Sensor channels; values equal holdfast::fault_injection_t SENSOR_* constants.

@@ -205,6 +205,8 @@ class PlantImpl
     }
 
     Measurement measure();
+    // A frozen channel `ch` of m (its fresh sample computed, noise drawn) -> the held value.
+    void apply_freeze(int ch, Measurement &m);
 
     VesselData data;
     Environment env;
@@ -229,6 +231,10 @@ class PlantImpl
     double gm_n = 0.0, gm_e = 0.0;
     double dropout_until = -1.0;
     bool forced_out[6] = {false, false, false, false, false, false};
+    // sensor freeze: frozen[ch] = held; hold_ok[ch] = held[ch] holds that channel's value
+    bool frozen[6] = {false, false, false, false, false, false};
+    bool hold_ok[6] = {false, false, false, false, false, false};
+    Measurement held[6]{};
     Measurement last{};
     bool have_last = false;
 };
@@ -286,6 +292,13 @@ Measurement PlantImpl::measure()
             m.east_m = m.antenna_east_m;
         }
     }
+    bool pos_held = false, pos_first_held = false;
+    if (m.pos_fresh && frozen[0] && !forced_out[0]) {
+        const bool had = hold_ok[0];
+        apply_freeze(0, m);
+        pos_held = had && m.pos_valid;
+        pos_first_held = !had && hold_ok[0];
+    }
     if (t + eps >= next_hdg_t || !have_last) {
         m.heading_fresh = true;
         const double period = 1.0 / sp.heading_rate_hz;
@@ -313,17 +326,73 @@ Measurement PlantImpl::measure()
         } else {
             m.wind_speed_m_s = m.wind_from_body_rad = kNaN;
         }
+        for (int ch = 1; ch < 6; ++ch) {
+            if (frozen[ch] && !forced_out[ch]) {
+                apply_freeze(ch, m);
+            }
+        }
     }
-    if (m.pos_fresh && m.pos_valid) {
+    if (m.pos_fresh && m.pos_valid && !pos_held) {
         // origin from the antenna with the measured heading (or the true one without compass)
         const double hd = std::isfinite(m.heading_rad) ? m.heading_rad : psit;
         const double ct = std::cos(hd), st = std::sin(hd);
         m.north_m = m.antenna_north_m - (ct * sp.antenna_m[0] - st * sp.antenna_m[1]);
         m.east_m = m.antenna_east_m - (st * sp.antenna_m[0] + ct * sp.antenna_m[1]);
+        if (pos_first_held) {
+            held[0] = m; // the first valid fix after the freeze, as derived
+        }
     }
     last = m;
     have_last = true;
     return m;
+}
+
+void PlantImpl::apply_freeze(int ch, Measurement &m)
+{
+    // the channel's fields: valid flag and values
+    const auto copy = [ch](const Measurement &from, Measurement &to) {
+        switch (ch) {
+        case 0:
+            to.pos_valid = from.pos_valid;
+            to.north_m = from.north_m;
+            to.east_m = from.east_m;
+            to.antenna_north_m = from.antenna_north_m;
+            to.antenna_east_m = from.antenna_east_m;
+            break;
+        case 1:
+            to.heading_valid = from.heading_valid;
+            to.heading_rad = from.heading_rad;
+            break;
+        case 2:
+            to.vel_valid = from.vel_valid;
+            to.u_m_s = from.u_m_s;
+            to.v_m_s = from.v_m_s;
+            break;
+        case 3:
+            to.yaw_rate_valid = from.yaw_rate_valid;
+            to.yaw_rate_rad_s = from.yaw_rate_rad_s;
+            break;
+        case 4:
+            to.depth_valid = from.depth_valid;
+            to.depth_m = from.depth_m;
+            break;
+        default:
+            to.wind_valid = from.wind_valid;
+            to.wind_speed_m_s = from.wind_speed_m_s;
+            to.wind_from_body_rad = from.wind_from_body_rad;
+            break;
+        }
+    };
+    if (hold_ok[ch]) {
+        copy(held[ch], m);
+        return;
+    }
+    const bool valid[6] = {m.pos_valid,      m.heading_valid, m.vel_valid,
+                           m.yaw_rate_valid, m.depth_valid,   m.wind_valid};
+    if (valid[ch]) { // no valid sample before the freeze: this first valid one is held
+        copy(m, held[ch]);
+        hold_ok[ch] = true;
+    }
 }
 
 // ---- Plant ---------------------------------------------------------------------------------
@@ -461,6 +530,26 @@ Measurement Plant::measure()
 void Plant::set_sensor_dropout(SensorChannel ch, bool out)
 {
     impl_->forced_out[static_cast<int>(ch)] = out;
+}
+
+void Plant::set_sensor_freeze(SensorChannel ch, bool frozen)
+{
+    PlantImpl &p = *impl_;
+    const int c = static_cast<int>(ch);
+    if (frozen == p.frozen[c]) {
+        return; // a second freeze keeps the value held by the first
+    }
+    p.frozen[c] = frozen;
+    p.hold_ok[c] = false;
+    if (frozen && p.have_last) {
+        const Measurement &l = p.last;
+        const bool valid[6] = {l.pos_valid,      l.heading_valid, l.vel_valid,
+                               l.yaw_rate_valid, l.depth_valid,   l.wind_valid};
+        if (valid[c]) {
+            p.held[c] = l;
+            p.hold_ok[c] = true;
+        }
+    }
 }
 
 const VesselData &Plant::vessel() const

@@ -211,7 +211,7 @@ struct Measurement {
     double wind_from_body_rad = 0.0; ///< apparent wind direction it comes from, body, rad
 };
 
-/// Which sensor channel a dropout applies to.
+/// Which sensor channel a dropout or a freeze applies to.
 enum class SensorChannel { Position, Heading, Velocity, YawRate, Depth, Wind };
 
 struct VesselData; // the parsed vessel file: thrusters + [plant.*] (hfplant/vessel_data.hpp)
@@ -269,6 +269,15 @@ class Plant
     Measurement measure();
     /// Force a sensor channel out (true) or back (false); independent of random dropouts.
     void set_sensor_dropout(SensorChannel ch, bool out);
+    /// Freeze a sensor channel (true) or release it (false). A frozen channel keeps reporting
+    /// the value of its last sample before the freeze, bit for bit, flagged valid and fresh at
+    /// its rate, with no noise (a stuck sensor); if it had no valid sample then (dropped out or
+    /// not yet measured), its first valid sample after the freeze is the one held. A forced
+    /// dropout (set_sensor_dropout) wins over a freeze while it lasts. The noise generator
+    /// advances as without the freeze, so the other channels are unchanged and the released
+    /// channel resumes exactly the samples it would have given. Position: the antenna and the
+    /// derived body-origin position are both held. Cost O(1).
+    void set_sensor_freeze(SensorChannel ch, bool frozen);
 
     /// The data the plant was built from.
     const VesselData &vessel() const;
