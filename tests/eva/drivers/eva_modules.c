@@ -20,6 +20,7 @@ void eva_hf_guid_step_dp(void);
 void eva_hf_guid_step_track(void);
 void eva_hf_guid_step_track_ticks(void);
 void eva_hf_alloc_step_tanker(void);
+void eva_hf_alloc_step_tanker_masks(void);
 void eva_hf_alloc_step_rov(void);
 void eva_hf_cfgmat(void);
 void eva_hf_linalg(void);
@@ -159,7 +160,7 @@ void eva_hf_guid_step_track_ticks(void)
     }
 }
 
-static void alloc_run(const hf_vessel_t *v)
+static void alloc_run(const hf_vessel_t *v, bool split_ready)
 {
     hf_alloc_config_t cfg;
     hf_alloc_config_default(&cfg);
@@ -177,19 +178,37 @@ static void alloc_run(const hf_vessel_t *v)
     for (unsigned j = 0; j < HF_DOF; ++j) {
         in.tau[j] = EVA_REAL(-1e9, 1e9);
     }
-    in.ready = (hf_thr_mask_t)Frama_C_unsigned_int_interval(0U, 0xFFFFFFFFU);
+    if (split_ready) {
+        /* every 32-bit readiness mask, the bits of the vessel's thrusters split into their 2^n
+         * cases (as in cfgmat_run), the bits above them any value */
+        const uint32_t n = v->n_thrusters;
+        uint32_t low;
+        low = Frama_C_unsigned_int_interval(0U, (1U << n) - 1U);
+        //@ split low;
+        in.ready =
+            (hf_thr_mask_t)((Frama_C_unsigned_int_interval(0U, 0xFFFFFFFFU >> n) << n) | low);
+    } else {
+        in.ready = (hf_thr_mask_t)Frama_C_unsigned_int_interval(0U, 0xFFFFFFFFU);
+    }
     in.angle_rad = EVA_BOOL() ? ang : 0;
     hf_alloc_step(&g_alloc, &in, &g_aout);
 }
 
 void eva_hf_alloc_step_tanker(void)
 {
-    alloc_run(&eva_tanker);
+    alloc_run(&eva_tanker, false);
+}
+
+/* The same, each readiness case of the six thrusters analysed on its own (docs/eva.md). */
+/* eva-options eva_hf_alloc_step_tanker_masks: -eva-interprocedural-splits */
+void eva_hf_alloc_step_tanker_masks(void)
+{
+    alloc_run(&eva_tanker, true);
 }
 
 void eva_hf_alloc_step_rov(void)
 {
-    alloc_run(&eva_rov);
+    alloc_run(&eva_rov, false);
 }
 
 static void cfgmat_run(const hf_vessel_t *v)
