@@ -15,6 +15,21 @@
                     control point to (15, 10), not to the scenario's (0, 0)) and holds it.
                     Exit 77 (skipped) when hf-controller has no --state-file.
 
+  heading_frozen_still
+                    [DP-tanker] Env-I, all thrusters, lockstep, 900 s simulated: the compass
+                    freezes at 600 s (the scenario's sensor_freeze: last value repeated bit for
+                    bit, still valid) with the vessel at rest on its set point, no turn. The
+                    controller's still rule reports it (ALARM_HEADING_FROZEN in HF_STATUS,
+                    n_meas_rejected[REJ_HEADING_FROZEN] counting) 9 to 12.5 s after the freeze
+                    (10 s after the frozen value was first reported, one sample before the
+                    freeze) and keeps it to the end; the BLS stays inside the 50 m watch circle
+                    for 240 s after the freeze; every HF_CMD is finite and within the vessel
+                    file's ratings and the plant flags no bad command. The same run without
+                    the freeze (the control) raises no heading-frozen alarm, rejects no heading
+                    as frozen and keeps the BLS inside the circle to the end. Prints the
+                    detection time, the BLS figures and when (if) the BLS left the circle in
+                    the last 60 s (docs/safety.md: the heading estimate drifts without compass).
+
 usage: test_reliability.py HF_CONTROLLER HF_PLANT CASE
 (PYTHONPATH must hold the generated holdfast types.) Exit 77 (skipped) when hf-plant has no
 --drop-meas. Network: inside `unshare -n` (loopback with a multicast route), ttl=0.
@@ -76,13 +91,13 @@ def bls_stats(csv_path, warmup_s):
     return {"max": d[-1], "mean": sum(d) / len(d), "p95": d[int(0.95 * (len(d) - 1))], "n": len(d)}
 
 
-def lockstep(ctl, plant, out_dir, duration, plant_args):
+def lockstep(ctl, plant, out_dir, duration, plant_args, scenario=ENV1):
     os.makedirs(out_dir, exist_ok=True)
     csv_path = os.path.join(out_dir, "truth.csv")
     c = subprocess.Popen([ctl, "--vessel", TANKER, "--lcm-url", URL, "--lockstep"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     early = wait_line(c, "hf-controller: vessel ")
-    p = subprocess.run([plant, "--scenario", ENV1, "--lcm-url", URL, "--lockstep", "--quiet",
+    p = subprocess.run([plant, "--scenario", scenario, "--lcm-url", URL, "--lockstep", "--quiet",
                         "--duration", str(duration), "--csv", csv_path] + plant_args,
                        capture_output=True, text=True, timeout=1500)
     c.terminate()
@@ -274,6 +289,178 @@ def case_mission_kept_across_restart(ctl, plant, argv):
     import shutil
     shutil.rmtree(tmp, ignore_errors=True)
     print(f"mission_kept_across_restart: {'FAILED' if fails else 'passed'} ({fails} failures)")
+    return 1 if fails else 0
+
+
+def tanker_ratings():
+    import tomllib
+    with open(TANKER, "rb") as f:
+        v = tomllib.load(f)
+    out = []
+    for t in v["thruster"]:
+        lo = math.radians(t.get("angle_min_deg", -180.0))
+        hi = math.radians(t.get("angle_max_deg", 180.0))
+        out.append((t["max_thrust_fwd_N"], t["max_thrust_rev_N"], lo, hi))
+    return out
+
+
+def case_heading_frozen_still(ctl, plant, argv):
+    if (rc := in_netns(argv)) is not None:
+        return rc
+    import tempfile
+    import threading
+    import lcm
+    import holdfast
+    CS = holdfast.controller_status_t
+    t_freeze, duration, hold_s = 600.0, 900.0, 240.0
+    tmp = tempfile.mkdtemp(prefix="hf_freeze_")
+    with open(ENV1) as f:
+        text = f.read()
+    text = text.replace('vessel = "../vessels/shuttle_tanker.toml"', f'vessel = "{TANKER}"')
+    assert TANKER in text
+    freeze_toml = os.path.join(tmp, "tanker_env1_heading_freeze.toml")
+    with open(freeze_toml, "w") as f:
+        f.write(text + f'\n[[failure]]\nat_s = {t_freeze}\naction = "sensor_freeze"\n'
+                'sensor = "heading"\n')
+    rating = tanker_ratings()
+    lc = lcm.LCM(URL)
+    rec = {"status": [], "cmd": []}
+
+    def on_status(_c, d):
+        m = CS.decode(d)
+        rec["status"].append((m.meas_sim_time_us * 1e-6, m.alarms,
+                              m.n_meas_rejected[CS.REJ_HEADING_FROZEN], m.est_pose[2],
+                              m.est_pose[0], m.est_pose[1]))
+
+    def on_cmd(_c, d):
+        m = holdfast.thruster_command_t.decode(d)
+        rec["cmd"].append((m.meas_sim_time_us * 1e-6, m.n_thrusters, list(m.thrust_N),
+                           list(m.rpm), list(m.angle_rad)))
+
+    lc.subscribe("HF_STATUS", on_status)
+    lc.subscribe("HF_CMD", on_cmd)
+    stop = threading.Event()
+
+    def pump():
+        while not stop.is_set():
+            lc.handle_timeout(50)
+
+    th = threading.Thread(target=pump, daemon=True)
+    th.start()
+    fails = 0
+
+    def check(ok, what):
+        nonlocal fails
+        print(("ok   " if ok else "FAIL ") + what)
+        fails += not ok
+
+    def bad_cmds(cmds):
+        bad = 0
+        for _t, n, thrust, rpm, ang in cmds:
+            ok = n == len(rating)
+            for i, (fwd, rev, lo, hi) in enumerate(rating[:n]):
+                ok = ok and math.isfinite(thrust[i]) and -rev <= thrust[i] <= fwd
+                ok = ok and (math.isnan(rpm[i]) or math.isfinite(rpm[i]))
+                ok = ok and math.isfinite(ang[i]) and lo - 1e-9 <= ang[i] <= hi + 1e-9
+            bad += not ok
+        return bad
+
+    def plant_bad_cmd_rows(csv_path):
+        n = 0
+        with open(csv_path) as f:
+            for row in csv.DictReader(f):
+                n += any(int(float(row[f"thr{i}_faults"])) & 16 for i in range(len(rating)))
+        return n
+
+    out = os.path.join(os.getcwd(), "reliability_out")
+    res = {}
+    for label, scen in (("freeze", freeze_toml), ("control", ENV1)):
+        rec["status"], rec["cmd"] = [], []
+        t0 = time.monotonic()
+        p, (co, ce, crc), csv_path = lockstep(ctl, plant, os.path.join(out, "hdg_" + label),
+                                              duration, [], scenario=scen)
+        time.sleep(1.0)  # the last datagrams
+        wall = time.monotonic() - t0
+        status, cmds = sorted(rec["status"]), list(rec["cmd"])
+        print(f"--- {label}: plant exit {p.returncode}, controller exit {crc}, {wall:.0f} s wall, "
+              f"{len(status)} HF_STATUS and {len(cmds)} HF_CMD received")
+        for line in (p.stdout + p.stderr).splitlines()[:30]:
+            print("  | " + line)
+        for line in co.splitlines()[:20]:
+            print("  c " + line)
+        check(p.returncode == 0 and len(status) >= 0.95 * duration / 0.5,
+              f"{label}: run complete, at least 95 % of the statuses received")
+        if os.environ.get("HF_TRACE"):
+            truth = {}
+            with open(csv_path) as f:
+                for row in csv.DictReader(f):
+                    truth[round(float(row["t_s"]), 1)] = row
+            for s_ in status[::40]:
+                r_ = truth.get(round(s_[0], 1))
+                if r_ and s_[0] > 560:
+                    print(f"  trace t {s_[0]:.0f} psi true {math.degrees(float(r_['psi_rad'])):.3f} est "
+                          f"{math.degrees(s_[3]):.3f}; x true {float(r_['x_m']):.2f} est {s_[4]:.2f}; "
+                          f"y true {float(r_['y_m']):.2f} est {s_[5]:.2f}")
+        cp = []
+        with open(csv_path) as f:
+            for row in csv.DictReader(f):
+                cp.append((float(row["t_s"]), float(row["cp_err_m"])))
+        t_end = t_freeze + hold_s if label == "freeze" else duration
+        win = [d for t, d in cp if t_freeze <= t <= t_end + 1e-9]
+        after_all = [d for t, d in cp if t >= t_freeze]
+        out_t = next((t for t, d in cp if t >= t_freeze and d >= WATCH_CIRCLE_M), None)
+        st_after = {"max": max(win), "mean": sum(win) / len(win),
+                    "max_all": max(after_all), "out_t": out_t} if win else None
+        res[label] = (status, st_after)
+        nb = bad_cmds(cmds)
+        check(bool(cmds) and nb == 0, f"{label}: every HF_CMD finite and within rating "
+              f"({len(cmds)} commands, {nb} bad)")
+        nr = plant_bad_cmd_rows(csv_path)
+        check(nr == 0, f"{label}: the plant flagged no bad command ({nr} rows)")
+        check(st_after is not None and st_after["max"] < WATCH_CIRCLE_M,
+              f"{label}: BLS inside the {WATCH_CIRCLE_M:.0f} m circle from {t_freeze:.0f} to "
+              f"{t_end:.0f} s: max {st_after['max'] if st_after else float('nan'):.2f} m, mean "
+              f"{st_after['mean'] if st_after else float('nan'):.2f} m")
+        if label == "control":
+            na = sum(1 for _t, a, _n, *_ in status if a & CS.ALARM_HEADING_FROZEN)
+            nrej = max((n for _t, _a, n, *_ in status), default=0)
+            check(na == 0 and nrej == 0, f"control: no heading-frozen alarm ({na} statuses) and "
+                  f"no heading rejected as frozen ({nrej})")
+            continue
+        before = [s_ for s_ in status if s_[0] < t_freeze]
+        check(bool(before) and not any(a & CS.ALARM_HEADING_FROZEN for _t, a, _n, *_ in before),
+              "freeze: no heading-frozen alarm before the freeze")
+        first = next((s_ for s_ in status if s_[1] & CS.ALARM_HEADING_FROZEN), None)
+        first_rej = next((s_ for s_ in status if s_[2] > 0), None)
+        if first is None or first_rej is None:
+            check(False, "freeze: ALARM_HEADING_FROZEN raised")
+            continue
+        t_det = first[0] - t_freeze
+        # independent of lost datagrams: the counter counts one rejection per measurement
+        t_det_count = first_rej[0] - (first_rej[2] - 1) * 0.5 - t_freeze
+        print(f"figure: heading frozen at {t_freeze:.0f} s (vessel at rest): ALARM_HEADING_FROZEN "
+              f"{t_det:.1f} s after the freeze (from the REJ_HEADING_FROZEN counter "
+              f"{t_det_count:.1f} s)")
+        check(9.0 <= t_det <= 12.5 and abs(t_det - t_det_count) <= 0.51,
+              f"freeze: detected {t_det:.1f} s after the freeze (9 .. 12.5 s)")
+        after = [s_ for s_ in status if s_[0] >= first[0]]
+        held = all(a & CS.ALARM_HEADING_FROZEN for _t, a, _n, *_ in after)
+        check(held and after[-1][2] >= 0.95 * (duration - first[0]) / 0.5,
+              f"freeze: alarm held to the end ({len(after)} statuses), "
+              f"{after[-1][2]} headings rejected as frozen")
+    stop.set()
+    th.join()
+    if res.get("freeze") and res.get("control") and res["freeze"][1] and res["control"][1]:
+        f2, c2 = res["freeze"][1], res["control"][1]
+        left = (f"left the circle at {f2['out_t']:.1f} s ({f2['out_t'] - t_freeze:.1f} s after "
+                f"the freeze)" if f2["out_t"] is not None else "never left the circle")
+        print(f"figures: BLS, frozen compass: {t_freeze:.0f}..{t_freeze + hold_s:.0f} s max "
+              f"{f2['max']:.2f} m, mean {f2['mean']:.2f} m; to {duration:.0f} s max "
+              f"{f2['max_all']:.2f} m, {left}; control {t_freeze:.0f}..{duration:.0f} s max "
+              f"{c2['max']:.2f} m, mean {c2['mean']:.2f} m")
+    import shutil
+    shutil.rmtree(tmp, ignore_errors=True)
+    print(f"heading_frozen_still: {'FAILED' if fails else 'passed'} ({fails} failures)")
     return 1 if fails else 0
 
 
