@@ -139,7 +139,12 @@ static int order_check(hf_ctlapp_t *a, const hf_bridge_meas_t *m)
         rej = REJ_SEQ_BACKWARDS;
     } else if (m->sim_time_us <= a->acc_sim_us) {
         rej = REJ_TIME_BACKWARDS;
-    } else if (a->now_us_last > 0 && m->timestamp_us - a->now_us_last > HF_CTLAPP_FUTURE_US) {
+    } else if (!a->learn_period && a->now_us_last > 0 &&
+               m->timestamp_us - a->now_us_last > HF_CTLAPP_FUTURE_US) {
+        /* Real time only: there the last tick is at most a period old. In lockstep the app
+         * ticks only when a measurement comes, so a pause of the plant (a loaded machine) puts
+         * the next one's wall time any distance after the last tick; the seq and sim-time
+         * checks below still bound it. */
         rej = REJ_TIME_FUTURE;
     } else {
         /* Ahead of the stream: its sim time beyond what has elapsed here (plus a margin), or

@@ -43,9 +43,9 @@ extern "C" {
 #define HF_CTLAPP_MISSION_BURST 5
 /// Then one mission change per this period, s.
 #define HF_CTLAPP_MISSION_PERIOD_S 1.0
-/// A measurement whose wall-clock timestamp is this far ahead of the controller's clock is
-/// rejected (REJ_TIME_FUTURE), us; so is one whose sim time runs ahead of its seq by more
-/// than HF_CTLAPP_FUTURE_SIM_S beyond the tick period.
+/// A measurement whose wall-clock timestamp is this far ahead of the controller's clock (its
+/// last tick; real time only, not in lockstep) is rejected (REJ_TIME_FUTURE), us; so is one whose
+/// sim time runs ahead of its seq by more than HF_CTLAPP_FUTURE_SIM_S beyond the tick period.
 #define HF_CTLAPP_FUTURE_US    5000000
 #define HF_CTLAPP_FUTURE_SIM_S 60.0
 /// After this many consecutive out-of-order measurements that are in order among themselves,

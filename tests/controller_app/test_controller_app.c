@@ -174,6 +174,38 @@ static void test_ctlapp__lockstep_learns_the_period_and_answers_each_seq(void **
     assert_true(g_app.target[0] == 5.0);
 }
 
+/// In lockstep the app ticks only when a measurement comes: a plant paused for 30 s of wall
+/// time (a loaded machine) must not make every later measurement "from the future".
+static void test_ctlapp__lockstep_survives_a_long_wall_clock_pause(void **state)
+{
+    (void)state;
+    assert_int_equal(hf_ctlapp_init(&g_app, &g_tanker, 0.0), HF_OK);
+    rx(HF_BRIDGE_RX_SETPOINT, tm_setpoint(g_buf, HOLDFAST_SETPOINT_T_MODE_DP, 0.0, 0.0, PI, NAN));
+    holdfast_measurement_t m;
+    int64_t wall_us = 1700000000000000LL;
+    for (int64_t k = 0; k < 40; ++k) {
+        wall_us += (k == 20) ? 30000000LL : PERIOD_US; /* 30 s pause before seq 20 */
+        memset(&m, 0, sizeof m);
+        m.timestamp_us = wall_us;
+        m.sim_time_us = k * PERIOD_US;
+        m.seq = k;
+        m.pos_ned_m[0] = 120.0;
+        m.heading_rad = PI;
+        m.valid = m.fresh = TM_VALID_PH;
+        const int n = holdfast_measurement_t_encode(g_buf, 0, TM_BUF, &m);
+        rx(HF_BRIDGE_RX_MEAS, n);
+        hf_ctlapp_tick_in_t ti;
+        memset(&ti, 0, sizeof(ti));
+        ti.now_us = wall_us + 2000; /* the controller's clock, 2 ms after the stamp */
+        ti.lockstep = true;
+        hf_ctlapp_tick(&g_app, &ti, &g_cmd, &g_st);
+        assert_int_equal(g_cmd.seq, k); /* every one answered, the one after the pause too */
+    }
+    assert_int_equal(g_st.n_meas_rejected[HOLDFAST_CONTROLLER_STATUS_T_REJ_TIME_FUTURE], 0);
+    /* a stamp an hour ahead is still refused in real time
+     * (test_ctlapp__bad_measurements_rejected_per_reason_and_never_fused) */
+}
+
 static void test_ctlapp__refused_set_point_is_counted_and_the_previous_kept(void **state)
 {
     (void)state;
@@ -1266,6 +1298,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_ctlapp__idle_until_a_set_point_then_dp),
         cmocka_unit_test(test_ctlapp__lockstep_learns_the_period_and_answers_each_seq),
+        cmocka_unit_test(test_ctlapp__lockstep_survives_a_long_wall_clock_pause),
         cmocka_unit_test(test_ctlapp__refused_set_point_is_counted_and_the_previous_kept),
         cmocka_unit_test(test_ctlapp__failed_thruster_gets_zero_thrust_in_the_same_tick),
         cmocka_unit_test(test_ctlapp__nan_measurement_is_counted_and_not_fused),

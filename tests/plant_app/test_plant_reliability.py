@@ -499,7 +499,8 @@ def case_can_lockstep(plant, ck, argv):
                 if i == 1 and 10 <= k < 20:
                     continue  # drive 1's commands stop for 10 periods
                 if i == 1 and k == 20:
-                    counter[1] = 9  # a restarted sender: any counter
+                    counter[1] = 4  # a restarted sender: another counter (9, its last
+                    # accepted one, would be a replay of the last frame and stays refused)
                 fid, data = thr_cmd(i, thrust[i], counter[i])
                 if i == 0 and k == 3:  # a corrupted copy first: CRC refused
                     bad = bytearray(data)
