@@ -56,13 +56,16 @@ typedef struct {
     long status_every; ///< 0 = never
     bool quiet;
     bool help;
-    const char *can_iface; ///< NULL = no CAN
-    long can_timeout_ms;   ///< drive feedback timeout
-    bool can_latency;      ///< measure tick-to-wire latency
-    bool can_fd;           ///< CAN FD frames (with bit-rate switch)
+    const char *can_iface;  ///< NULL = no CAN
+    long can_timeout_ms;    ///< drive feedback timeout
+    bool can_latency;       ///< measure tick-to-wire latency
+    bool can_fd;            ///< CAN FD frames (with bit-rate switch)
+    const char *state_file; ///< NULL = the mission is not kept across a restart
 } options_t;
 
 static volatile sig_atomic_t g_stop = 0;
+static const char *g_state_file = NULL; ///< --state-file
+static bool g_state_warned = false;
 
 static void on_signal(int sig)
 {
@@ -73,7 +76,7 @@ static const char k_usage[] =
     "usage: hf-controller --vessel FILE [--lockstep | --rate-hz F] [--lcm-url URL]\n"
     "                     [--duration S] [--status-every N] [--quiet]\n"
     "                     [--can IFACE [--can-timeout-ms N] [--can-latency] [--can-fd]]\n"
-    "                     [--help]\n"
+    "                     [--state-file PATH] [--help]\n"
     "  --vessel FILE     vessel file (config/vessels/*.toml, docs/vessel-file.md)\n"
     "  --lockstep        one tick per HF_MEAS, answered with its seq (hf-plant --lockstep);\n"
     "                    the tick period is the measurements' sim-time spacing\n"
@@ -84,6 +87,10 @@ static const char k_usage[] =
     "  --duration S      stop after S s of simulated time (lockstep) or wall time\n"
     "  --status-every N  one status line on stderr every N ticks (default 0 = none)\n"
     "  --quiet           no start-up notes or status lines (warnings and the summary stay)\n"
+    "  --state-file PATH keep the mission across a restart: the accepted DP target / track is\n"
+    "                    written to PATH (atomically) when it changes and every 10 s, and read\n"
+    "                    back at start if it is this vessel's and at most 120 s old; it is\n"
+    "                    then applied with the usual limit checks (docs/safety.md)\n"
     "  --can IFACE       thruster drives on SocketCAN interface IFACE (can0, vcan0): each\n"
     "                    tick's commands are written to CAN before HF_CMD is published, and\n"
     "                    the thruster feedback comes from the drives' frames (HF_THR_FB on\n"
@@ -123,7 +130,7 @@ static int parse_cli(int argc, char **argv, options_t *o)
 {
     memset(o, 0, sizeof(*o));
     bool seen_vessel = false, seen_rate = false, seen_url = false, seen_dur = false,
-         seen_status = false, seen_can = false, seen_can_to = false;
+         seen_status = false, seen_can = false, seen_can_to = false, seen_state = false;
     o->can_timeout_ms = HF_CAN_LINK_TIMEOUT_US_DEFAULT / 1000;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
@@ -165,6 +172,8 @@ static int parse_cli(int argc, char **argv, options_t *o)
             seen = &seen_can;
         } else if (strcmp(a, "--can-timeout-ms") == 0) {
             seen = &seen_can_to;
+        } else if (strcmp(a, "--state-file") == 0) {
+            seen = &seen_state;
         } else if (a[0] == '-') {
             return usage_error("unknown option '%s'", a);
         } else {
@@ -195,6 +204,11 @@ static int parse_cli(int argc, char **argv, options_t *o)
                                    v);
             }
             o->can_timeout_ms = (long)d;
+        } else if (seen == &seen_state) {
+            if (v[0] == '\0') {
+                return usage_error("option '%s' needs a non-empty path", a);
+            }
+            o->state_file = v;
         } else if (seen == &seen_url) {
             if (v[0] == '\0') {
                 return usage_error("option '%s' needs a non-empty URL", a);
@@ -368,6 +382,15 @@ static int64_t tick_and_publish(bool lockstep)
     hf_rt_hist_add(&g_tick_hist, dt_us);
     (void)hf_lcm_bridge_publish_cmd(&g_bridge, &g_cmd);
     (void)hf_lcm_bridge_publish_status(&g_bridge, &g_status);
+    if (g_state_file != NULL && hf_ctlapp_state_due(&g_app, ti.now_us)) {
+        /* after the command is out: the mission in force, when it changed and every 10 s */
+        const int r = hf_ctlapp_state_save(&g_app, g_state_file, ti.now_us);
+        if (r != 0 && !g_state_warned) {
+            (void)fprintf(stderr, "hf-controller: cannot write the state file '%s' (%s)\n",
+                          g_state_file, strerror(-r));
+            g_state_warned = true;
+        }
+    }
     return dt_us;
 }
 
@@ -518,6 +541,14 @@ int main(int argc, char **argv)
         (void)fprintf(stderr, "hf-controller: %s: controller set-up failed: %s\n", o.vessel,
                       hf_status_str(ist));
         return EXIT_SETUP;
+    }
+    if (o.state_file != NULL) {
+        g_state_file = o.state_file;
+        const int r = hf_ctlapp_state_load(&g_app, o.state_file, hf_rt_wall_us());
+        if (!o.quiet || (r < 0 && r != -ENOENT)) {
+            (void)fprintf(stderr, "hf-controller: state file %s: %s\n", o.state_file,
+                          hf_ctlapp_state_strerror(r));
+        }
     }
     if (o.can_iface != NULL) {
         hf_can_link_config_t cc = hf_can_link_default_config(o.can_iface, vessel.n_thrusters);
