@@ -378,10 +378,16 @@ static void rate_limit(hf_controller_t *self, const hf_real_t tau[HF_DOF], hf_th
 }
 
 /// Depth filter: alpha-beta on the measured depth (predict only when it is missing).
+/// Largest |depth| a measurement may give, m: deeper than any ocean (about 11 km); beyond it
+/// the sample is a fault and is taken as missing, so the alpha-beta filter (a stable linear
+/// filter) sees bounded inputs and keeps a bounded state.
+#define HF_DEPTH_MEAS_MAX_M HF_R(12000.0)
+
 static void depth_filter(hf_controller_t *self, const hf_controller_input_t *in)
 {
     const hf_real_t dt = self->cfg.dt_s;
-    const bool valid = in->depth_valid && hf_isfinite(in->depth_m);
+    const bool valid =
+        in->depth_valid && hf_isfinite(in->depth_m) && hf_fabs(in->depth_m) <= HF_DEPTH_MEAS_MAX_M;
     if (!valid) {
         self->count.depth_missing++;
     }

@@ -232,6 +232,25 @@ TEST(scenario, test_scenario__syntax_error_and_missing_file)
     EXPECT_NE(err2.find("/nonexistent/x.toml"), std::string::npos) << err2;
 }
 
+TEST(scenario, test_scenario__non_ascii_outside_a_string_is_refused_with_its_line)
+{
+    // toml++ 3.x reaches __builtin_unreachable on some non-ASCII characters where whitespace may
+    // stand; the reader refuses them first, also after a quote inside a bare value (`1"..."`,
+    // not a string) -- both found by fuzzing (tests/fuzz/regress/fuzz_plant_scenario)
+    for (const char *line : {"dt_s = 0.1 \u00f1", "dt_s = 1\"\u00f1\"", "dt_s = 1'\u00f1'"}) {
+        std::string path;
+        const std::string err = load_err(with_line(6, line), &path);
+        EXPECT_EQ(err.rfind(path + ":6: non-ASCII character outside a string", 0), 0u)
+            << line << ": " << err;
+    }
+    // in a string or a comment it is fine
+    const std::string ok = with_line(6, "dt_s = 0.1 # \u00f1");
+    TempFile f(ok);
+    hfapp::Scenario sc;
+    std::string err;
+    EXPECT_TRUE(hfapp::load_scenario(f.path(), kRoot, sc, err)) << err;
+}
+
 TEST(scenario, test_scenario__track_needs_two_waypoints)
 {
     const std::string text = with_line(4, "mode = \"track\"");

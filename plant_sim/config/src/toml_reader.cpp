@@ -463,6 +463,18 @@ void TableReader::finish() const
 namespace
 {
 
+/// A quote at t[i] can open a TOML string: at a line's start, after a blank, '=', '[', '{', ','
+/// or '.'. Inside a bare token (`1"x"`) toml++ is still reading the token, not a string.
+bool opens_string(const std::string &t, std::size_t i)
+{
+    if (i == 0) {
+        return true;
+    }
+    const char p = t[i - 1];
+    return p == '\n' || p == '\r' || p == ' ' || p == '\t' || p == '=' || p == '[' || p == '{' ||
+           p == ',' || p == '.';
+}
+
 /// toml++ 3.x reaches __builtin_unreachable (undefined behaviour; found by tests/fuzz, reproducer
 /// fuzz_plant_scenario-nonascii_outside_string) when it meets some non-ASCII characters
 /// (U+00A1..U+0499, U+FB26..U+FEFE) where whitespace may stand. TOML allows non-ASCII text only
@@ -489,10 +501,10 @@ std::size_t non_ascii_outside_strings(const std::string &t)
             }
             if (c == '#') {
                 st = St::Comment;
-            } else if (c == '"') {
+            } else if (c == '"' && opens_string(t, i)) {
                 st = t.compare(i, 3, "\"\"\"") == 0 ? St::MlBasic : St::Basic;
                 i += st == St::MlBasic ? 2U : 0U;
-            } else if (c == '\'') {
+            } else if (c == '\'' && opens_string(t, i)) {
                 st = t.compare(i, 3, "\'\'\'") == 0 ? St::MlLiteral : St::Literal;
                 i += st == St::MlLiteral ? 2U : 0U;
             }
