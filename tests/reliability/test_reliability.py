@@ -13,7 +13,6 @@
                     after that with the same state file and no operator message: it is in DP
                     on the same target (its cp_distance_m is the distance of its estimated
                     control point to (15, 10), not to the scenario's (0, 0)) and holds it.
-                    Exit 77 (skipped) when hf-controller has no --state-file.
 
   heading_frozen_still
                     [DP-tanker] Env-I, all thrusters, lockstep, 900 s simulated: the compass
@@ -31,8 +30,8 @@
                     the last 60 s (docs/safety.md: the heading estimate drifts without compass).
 
 usage: test_reliability.py HF_CONTROLLER HF_PLANT CASE
-(PYTHONPATH must hold the generated holdfast types.) Exit 77 (skipped) when hf-plant has no
---drop-meas. Network: inside `unshare -n` (loopback with a multicast route), ttl=0.
+(PYTHONPATH must hold the generated holdfast types.) A binary without the option a case needs
+(--drop-meas, --state-file) fails the case. Network: inside `unshare -n` (loopback with a multicast route), ttl=0.
 """
 import csv
 import math
@@ -107,8 +106,8 @@ def lockstep(ctl, plant, out_dir, duration, plant_args, scenario=ENV1):
 
 def case_meas_drop_10pct(ctl, plant, argv):
     if not plant_has(plant, "--drop-meas"):
-        print("hf-plant has no --drop-meas: skipped")
-        return 77
+        print("FAIL hf-plant has no --drop-meas")
+        return 1
     if (rc := in_netns(argv)) is not None:
         return rc
     fails = 0
@@ -160,8 +159,8 @@ def ctl_has(ctl, flag):
 
 def case_mission_kept_across_restart(ctl, plant, argv):
     if not ctl_has(ctl, "--state-file"):
-        print("hf-controller has no --state-file: skipped")
-        return 77
+        print("FAIL hf-controller has no --state-file")
+        return 1
     if (rc := in_netns(argv)) is not None:
         return rc
     import signal
