@@ -77,7 +77,7 @@ extern "C" {
 #define HF_CTLAPP_MAX_CATCHUP 50
 /// A stuck azimuth used at its fixed angle: the angle in use follows the reported one when they
 /// differ by more than this, rad (1 deg).
-#define HF_CTLAPP_FIXED_ANGLE_MOVE_RAD (1.0 * 3.14159265358979323846 / 180.0)
+#define HF_CTLAPP_FIXED_ANGLE_MOVE_RAD HF_R(0.017453292519943295)
 /// Thruster feedback older than this is stale (ALARM_FEEDBACK_STALE; detection paused), s.
 #define HF_CTLAPP_FB_STALE_S 2.0
 
