@@ -1,6 +1,8 @@
 // Waves: JONSWAP, discretisation, slow drift ([DP-tanker] eq. 13), WF motion.
 #include "hfplant/waves.hpp"
 
+#include "cdf_draw.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -154,15 +156,8 @@ std::vector<WaveComponent> discretise(const Environment &env)
     for (int j = 0; j < n; ++j) {
         WaveComponent c{};
         for (int attempt = 0; attempt < 1000; ++attempt) {
-            const double target = u01(rng) * m0;
-            auto it = std::lower_bound(cdf.begin() + 1, cdf.end(), target);
-            if (it == cdf.end()) {
-                it = cdf.end() - 1;
-            }
-            const std::size_t i = static_cast<std::size_t>(it - cdf.begin());
-            const double span = cdf[i] - cdf[i - 1];
-            const double f = span > 0.0 ? (target - cdf[i - 1]) / span : 0.5;
-            c.omega_rad_s = wg[i - 1] + f * h;
+            const CdfDraw d = cdf_draw(cdf, u01(rng) * m0);
+            c.omega_rad_s = wg[d.i - 1] + d.frac * h;
             bool clear = true;
             for (const auto &o : out) {
                 if (std::fabs(o.omega_rad_s - c.omega_rad_s) < min_gap) {

@@ -1,6 +1,8 @@
 // Wind gusts: NPD / Davenport spectra and their random-frequency realisation.
 #include "hfplant/wind.hpp"
 
+#include "cdf_draw.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -108,16 +110,9 @@ std::vector<GustComponent> discretise_gust(GustSpectrum s, double u, int n, uint
     std::uniform_real_distribution<double> u01(0.0, 1.0);
     out.reserve(static_cast<std::size_t>(n));
     for (int j = 0; j < n; ++j) {
-        const double target = u01(rng) * m0;
-        auto it = std::lower_bound(cdf.begin() + 1, cdf.end(), target);
-        if (it == cdf.end()) {
-            it = cdf.end() - 1;
-        }
-        const std::size_t i = static_cast<std::size_t>(it - cdf.begin());
-        const double span = cdf[i] - cdf[i - 1];
-        const double fr = span > 0.0 ? (target - cdf[i - 1]) / span : 0.5;
+        const CdfDraw d = cdf_draw(cdf, u01(rng) * m0);
         GustComponent c{};
-        c.f_hz = fg[i - 1] + fr * (fg[i] - fg[i - 1]);
+        c.f_hz = fg[d.i - 1] + d.frac * (fg[d.i] - fg[d.i - 1]);
         c.amplitude_m_s = amp;
         c.phase_rad = 2.0 * kPi * u01(rng);
         out.push_back(c);
